@@ -1,0 +1,50 @@
+// Model files: one self-contained safetensors file holding everything `generate` needs.
+//
+// Tensors: the network's weights under PyTorch names and shapes (enc.fc_in.weight, ...,
+// joint.bias; F32), plus input.mean / input.std (MFCC standardisation, F64) and
+// output.mean / output.scale (motion normalisation, F64).
+// Metadata (strings): format = "transgesture-model", version = "1", architecture (JSON
+// ModelConfig), mfcc (JSON MfccConfig), fps, joints (JSON list), skeleton_bvh (BVH text whose
+// single frame is the template pose), training (JSON, informational).
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "transgesture/mfcc.hpp"
+#include "transgesture/model.hpp"
+#include "transgesture/motion_features.hpp"
+#include "transgesture/safetensors.hpp"
+
+namespace transgesture {
+
+struct ModelBundle {
+  explicit ModelBundle(const ModelConfig& c = {}) : net(c) {}
+  Model<float> net;
+  MfccConfig mfcc;
+  double fps = 30.0;
+  std::vector<double> input_mean, input_std;  // [input_dim]
+  NormStats output_stats;                     // [output_dim]
+  std::vector<std::string> joints;            // output_dim / 3 names, in output order
+  std::string skeleton_bvh;                   // skeleton + template pose (one frame)
+  nlohmann::json training = nlohmann::json::object();
+
+  const ModelConfig& config() const { return net.config(); }
+  // Checks that every part fits the others; throws Error naming the field.
+  void Validate() const;
+};
+
+// Weights only, by name (used by model files and checkpoints).
+void put_weights(const Model<float>& net, SafeTensors& st);
+// Copies every weight from `st`, checking names and shapes; throws Error listing missing,
+// misshapen and unexpected tensors.
+void take_weights(const SafeTensors& st, Model<float>& net);
+
+SafeTensors model_to_safetensors(const ModelBundle& m);
+ModelBundle model_from_safetensors(const SafeTensors& st);
+void save_model(const std::filesystem::path& path, const ModelBundle& m);  // atomic
+ModelBundle load_model(const std::filesystem::path& path);
+
+}  // namespace transgesture
