@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace transgesture {
@@ -16,16 +17,26 @@ struct Audio {
 
 // Reads an audio file. Throws Error naming the file when it is missing, empty, has zero
 // samples, is truncated or corrupt, is not audio, or holds NaN/Inf samples.
+// Integer formats are scaled by libsndfile's default (16-bit: x / 32768).
 Audio read_audio(const std::filesystem::path& path);
 
-// Writes mono 16-bit PCM WAV atomically (samples are clipped to [-1, 1]).
+// Decodes an in-memory audio file; `name` is used in error messages (fuzzing, tests).
+Audio decode_audio(const std::string& bytes, const std::string& name);
+
+// Writes mono 16-bit PCM WAV atomically (samples are clipped to [-1, 1] and stored as
+// round(x * 32768), so audio read from a 16-bit WAV round-trips bit for bit).
 void write_wav(const std::filesystem::path& path, const Audio& audio);
+
+// Encodes mono 16-bit PCM WAV into memory (what write_wav writes).
+std::string encode_wav(const Audio& audio);
 
 // Resamples a whole signal; rates equal → returned untouched.
 std::vector<float> resample(const std::vector<float>& samples, int from_rate, int to_rate);
 
-// Streaming resampler (libsoxr, high quality). Feeding a signal in any chunking gives the
+// Streaming resampler (libsoxr SOXR_HQ, one thread). Feeding a signal in any chunking gives the
 // same output as feeding it whole. A rate equal to the target passes samples through.
+// The whole output (after finish) has round(n * to / from) samples, aligned with the input
+// (soxr removes its filter delay).
 class Resampler {
  public:
   Resampler(int from_rate, int to_rate);
