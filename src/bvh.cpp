@@ -208,11 +208,19 @@ void read_frames(std::string_view text, Tokens& tk, Motion& m) {
   m.num_frames = static_cast<int>(frames);
 }
 
-// Shortest text that parses back to the same value at 6 decimals: "92.1", "-42", "0".
+// Numbers read from a file come back unchanged: the shortest exact form is used when it is
+// short (at most 12 characters: "92.1", "-0.0164155"); computed values such as 1/3 are
+// written with 6 decimals and trailing zeros stripped.
 void put_number(std::string& out, double v) {
   char buf[64];
-  if (std::fabs(v) < 5e-7) v = 0;  // avoid "-0"
-  auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, 6);
+  if (v == 0) v = 0;  // turns -0 into 0
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  if (r.ptr - buf <= 12 && !std::memchr(buf, 'e', r.ptr - buf)) {
+    out.append(buf, r.ptr);
+    return;
+  }
+  if (std::fabs(v) < 5e-7) v = 0;
+  r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, 6);
   char* e = r.ptr;
   while (e[-1] == '0') --e;
   if (e[-1] == '.') --e;

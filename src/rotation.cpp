@@ -51,17 +51,12 @@ Eigen::Vector3d matrix_to_euler(const Eigen::Matrix3d& r, const EulerOrder& orde
   const double s = (j == (i + 1) % 3) ? 1.0 : -1.0;
   const double cos_b = std::hypot(r(i, i), r(i, j));
   const double b = std::atan2(s * r(i, k), cos_b);
-  double a, c;
-  if (cos_b > 1e-10) {
-    a = std::atan2(-s * r(j, k), r(k, k));
-    c = std::atan2(-s * r(i, j), r(i, i));
-  } else {
-    // Gimbal lock: only a ± c is defined; put it all in the first angle.
-    c = 0;
-    const Eigen::Matrix3d m = r * axis_rotation(j, b).transpose();
-    const int u = (i + 1) % 3, v = (i + 2) % 3;
-    a = std::atan2(m(v, u), m(u, u));
-  }
+  // Near gimbal lock the first angle is ill-conditioned, so the last one is taken from the
+  // residual rotation R_j(b)ᵀ·R_i(a)ᵀ·R: whatever error a has, c compensates for it.
+  const double a = cos_b > 1e-12 ? std::atan2(-s * r(j, k), r(k, k)) : 0.0;
+  const Eigen::Matrix3d n = axis_rotation(j, b).transpose() * axis_rotation(i, a).transpose() * r;
+  const int u = (k + 1) % 3, v = (k + 2) % 3;
+  const double c = std::atan2(n(v, u), n(u, u));
   return Eigen::Vector3d(a, b, c) / kDeg;
 }
 

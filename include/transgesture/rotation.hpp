@@ -24,7 +24,7 @@ Eigen::Matrix3d axis_rotation(int axis, double radians);
 Eigen::Matrix3d euler_to_matrix(const Eigen::Vector3d& degrees, const EulerOrder& order);
 
 // Matrix -> degrees in channel order; first and last angle in (-180, 180], middle in [-90, 90].
-// At gimbal lock (middle angle = ±90) the last angle is set to 0.
+// At gimbal lock (middle angle = ±90) the first angle is set to 0.
 Eigen::Vector3d matrix_to_euler(const Eigen::Matrix3d& r, const EulerOrder& order);
 
 // Rotation vector (axis · angle in radians) <-> matrix. matrix_to_expmap returns |r| <= π.
