@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -235,4 +236,17 @@ TEST(Bvh, TruncatedAndUnbalancedHierarchies) {
                 .find("no channels"),
             std::string::npos);
   EXPECT_THROW(read_bvh(kData + "/does_not_exist.bvh"), Error);
+}
+
+TEST(BvhCli, InfoPrintsSummary) {
+  const fs::path out = fs::temp_directory_path() / ("tg_bvh_info_" + std::to_string(::getpid()) + ".txt");
+  const std::string cmd = std::string(TG_CLI_PATH) + " bvh info " + kData + "/walk_120fps.bvh > " + out.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string text = read_file(out);
+  for (const char* want : {"root: Hips", "joints: 23 (+7 end sites)", "channels: 72", "frames: 1064", "fps: 120.005",
+                           "duration: 8.866 s"})
+    EXPECT_NE(text.find(want), std::string::npos) << want << "\n" << text;
+  const std::string bad = std::string(TG_CLI_PATH) + " bvh info " + kData + "/missing.bvh 2>/dev/null";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  fs::remove(out);
 }

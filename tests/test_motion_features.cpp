@@ -1,11 +1,16 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <numbers>
 #include <random>
 
 #include "transgesture/error.hpp"
+#include "transgesture/fileio.hpp"
 #include "transgesture/motion_features.hpp"
+#include "transgesture/npy.hpp"
 
 using namespace transgesture;
 using Eigen::Vector3d;
@@ -203,4 +208,46 @@ TEST(MotionFeatures, TemplateMeanAndInverseErrors) {
   EXPECT_EQ(ok.frame(1)[0], 1);
   EXPECT_EQ(ok.frame(1)[4], 5);
   EXPECT_EQ(ok.frame(1)[1], 0);
+}
+
+namespace {
+std::filesystem::path cli_temp(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("tg_mf_" + std::to_string(::getpid()) + "_" + name);
+}
+int run_cli(const std::string& args) { return std::system((std::string(TG_CLI_PATH) + " " + args + " 2>/dev/null").c_str()); }
+}  // namespace
+
+TEST(MotionFeaturesCli, FeaturesMotionWritesExpmaps) {
+  const Motion g = random_genea(8, 60, 21);
+  const auto bvh = cli_temp("in.bvh"), out = cli_temp("m.npy");
+  write_bvh(bvh, g);
+  ASSERT_EQ(run_cli("features motion " + bvh.string() + " --out " + out.string()), 0);
+  const Motion reread = read_bvh(bvh);
+  const FrameMatrix want = motion_expmaps(reread, resolve_joint_set(reread.skeleton, "upper-body"));
+  const NpyArray a = read_npy(out);
+  ASSERT_EQ(a.shape, (std::vector<size_t>{8, 54}));
+  for (size_t i = 0; i < a.data.size(); ++i) ASSERT_EQ(a.data[i], static_cast<float>(want.data()[i]));
+  // --fps halves the frames (30 -> 15 fps: every 2nd frame), --joints all gives 83 joints.
+  ASSERT_EQ(run_cli("features motion " + bvh.string() + " --out " + out.string() + " --fps 15 --joints all"), 0);
+  EXPECT_EQ(read_npy(out).shape, (std::vector<size_t>{4, 3 * 83}));
+  // Unknown joint set and a skeleton without the GENEA names fail with exit code != 0.
+  EXPECT_NE(run_cli("features motion " + bvh.string() + " --out " + out.string() + " --joints nope"), 0);
+  EXPECT_NE(run_cli("features motion " + kData + "/walk_120fps.bvh --out " + out.string()), 0);
+  std::filesystem::remove(bvh);
+  std::filesystem::remove(out);
+}
+
+TEST(MotionFeaturesCli, FeaturesPositionsWritesPositionsAndNames) {
+  const auto out = cli_temp("p.npy");
+  ASSERT_EQ(run_cli("features positions " + kData + "/walk_120fps.bvh --out " + out.string() + " --fps 30"), 0);
+  const Motion w = resample_motion(read_bvh(kData + "/walk_120fps.bvh"), 30);
+  const FrameMatrix want = joint_positions(w);
+  const NpyArray a = read_npy(out);
+  ASSERT_EQ(a.shape, (std::vector<size_t>{266, 90}));
+  for (size_t i = 0; i < a.data.size(); ++i) ASSERT_EQ(a.data[i], want.data()[i]);
+  const std::string names = read_file(cli_temp("p.joints.txt"));
+  EXPECT_EQ(names.rfind("Hips\nSpine\nHead\nHead_Nub\n", 0), 0u) << names.substr(0, 40);
+  EXPECT_EQ(std::count(names.begin(), names.end(), '\n'), 30);
+  std::filesystem::remove(out);
+  std::filesystem::remove(cli_temp("p.joints.txt"));
 }
