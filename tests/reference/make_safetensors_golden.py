@@ -6,6 +6,7 @@ Outputs (committed):
   tests/data/safetensors/golden.safetensors   every dtype we support, metadata with escapes
   fuzz/seeds/safetensors/small.safetensors    one F32 tensor, no metadata
   fuzz/seeds/safetensors/meta_only.safetensors  metadata, one empty tensor
+  fuzz/seeds/safetensors/all_dtypes.safetensors  a copy of the golden file
 
 Half values come from numpy.float16 and bfloat16 values from torch.bfloat16 (both round to
 nearest even), so the C++ test checks its own conversions against them.
@@ -117,6 +118,7 @@ def main():
     seeds = ROOT / "fuzz/seeds/safetensors"
     write(seeds / "small.safetensors", [("w", "F32", [2], np.array([1.0, -2.0], "<f4").tobytes())], None)
     write(seeds / "meta_only.safetensors", [("e", "I64", [0], b"")], {"k": "v"})
+    (seeds / "all_dtypes.safetensors").write_bytes(golden.read_bytes())
     for p in [golden, seeds / "small.safetensors", seeds / "meta_only.safetensors"]:
         read(p)
         print(p.relative_to(ROOT), p.stat().st_size, "bytes")
