@@ -15,9 +15,16 @@ double SynthRng::uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0
 double SynthRng::uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
 int SynthRng::below(int n) { return std::min(n - 1, static_cast<int>(uniform() * n)); }
 double SynthRng::normal() {
+  if (has_spare_) {  // Box-Muller makes two independent normals per pair of uniforms
+    has_spare_ = false;
+    return spare_;
+  }
   const double u1 = 1.0 - uniform();  // (0, 1]: log stays finite
   const double u2 = uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  const double r = std::sqrt(-2.0 * std::log(u1)), a = 2.0 * std::numbers::pi * u2;
+  spare_ = r * std::sin(a);
+  has_spare_ = true;
+  return r * std::cos(a);
 }
 
 uint64_t mix_seed(uint64_t a, uint64_t b) {

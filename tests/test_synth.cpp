@@ -289,7 +289,7 @@ TEST(SynthSpeech, ScriptFollowsTheSpeechModel) {
 TEST(SynthGesture, WristSpeedFollowsRecentAudioEnergy) {
   // Correlate each frame's wrist speed with the audio energy 0.13-0.27 s earlier (the
   // generator's causal lag; without a lag the correlation is lower, see docs/synth.md).
-  std::vector<double> energy, speed;
+  std::vector<double> energy, energy_now, speed;
   for (const Analysed& a : corpus()) {
     const auto& sk = a.take.motion.skeleton;
     const int lw = sk.require("b_l_wrist"), rw = sk.require("b_r_wrist");
@@ -305,11 +305,17 @@ TEST(SynthGesture, WristSpeedFollowsRecentAudioEnergy) {
       double e = 0;
       for (size_t k = f - 8; k <= f - 4; ++k) e += frame_rms[k] / 5;
       energy.push_back(e);
+      energy_now.push_back(frame_rms[f]);
       speed.push_back(dist(a.pos[f][lw], a.pos[f - 1][lw]) + dist(a.pos[f][rw], a.pos[f - 1][rw]));
     }
   }
   const double r = correlation(energy, speed);
+  const double r_now = correlation(energy_now, speed);
+  RecordProperty("correlation_lagged", std::to_string(r));
+  RecordProperty("correlation_now", std::to_string(r_now));
   EXPECT_GT(r, 0.25) << "correlation " << r;  // measured 0.35 (default seed, 4 one-minute takes)
+  // Gestures follow the audio with a lag: the current frame's energy explains less.
+  EXPECT_GT(r, r_now + 0.1) << r << " vs " << r_now;
 }
 
 TEST(SynthGesture, ArmsRestInPausesAndGestureInFrontWhileSpeaking) {

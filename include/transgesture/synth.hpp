@@ -41,6 +41,8 @@ class SynthRng {
 
  private:
   std::mt19937_64 engine_;
+  double spare_ = 0;
+  bool has_spare_ = false;
 };
 
 // Mixes seeds (splitmix64) so takes, speakers and streams get independent generators.
@@ -112,7 +114,8 @@ uint64_t synth_take_seed(uint64_t corpus_seed, const std::string& split, int ind
 std::string synth_take_name(const std::string& split, int index);
 
 // Writes DIR/{trn,val}/{wav,bvh,tsv}/, DIR/tst/{wav,tsv}/ (tsv left empty) and
-// DIR/synth_metadata.csv; takes render in parallel; `show_progress` draws a Progress bar.
+// DIR/{trn,val,tst}_metadata.csv; takes render in parallel (same bytes for any thread
+// count); `show_progress` draws a Progress bar.
 void write_synth_corpus(const std::filesystem::path& dir, const SynthConfig& config,
                         bool show_progress = false);
 
