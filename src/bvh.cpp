@@ -219,12 +219,22 @@ void put_number(std::string& out, double v) {
     out.append(buf, r.ptr);
     return;
   }
-  if (std::fabs(v) < 5e-7) v = 0;
-  r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, 6);
-  char* e = r.ptr;
-  while (e[-1] == '0') --e;
-  if (e[-1] == '.') --e;
-  out.append(buf, e);
+  if (std::fabs(v) >= 1e15) {  // keep huge values in exponent form rather than 300 digits
+    out.append(buf, r.ptr);
+    return;
+  }
+  // 6 decimals via integers (much faster than a precision-6 to_chars), trailing zeros stripped.
+  long long q = std::llround(v * 1e6);
+  if (q < 0) { out += '-'; q = -q; }
+  long long whole = q / 1000000, frac = q % 1000000;
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, whole).ptr);
+  if (frac) {
+    char d[7] = {'.', '0', '0', '0', '0', '0', '0'};
+    for (int i = 6; i >= 1; --i, frac /= 10) d[i] = static_cast<char>('0' + frac % 10);
+    int len = 7;
+    while (d[len - 1] == '0') --len;
+    out.append(d, len);
+  }
 }
 
 void write_joint(std::string& out, const Skeleton& sk, const std::vector<std::vector<int>>& children, int j,

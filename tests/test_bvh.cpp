@@ -150,6 +150,11 @@ TEST(Bvh, RoundTripKeepsSixDecimals) {
   EXPECT_NEAR(b.values[3], 1.0 / 3.0, 5e-7);
   EXPECT_NEAR(b.values[4], -123.456789, 1e-9);
   EXPECT_EQ(b.frame_time, 1.0 / 30.0);  // frame time is written exactly
+  m.values[5] = 1.234567891e300;
+  m.values[6] = -3.5e-9;
+  const Motion c = parse_bvh(format_bvh(m));
+  EXPECT_EQ(c.values[5], 1.234567891e300);
+  EXPECT_EQ(c.values[6], 0);
 }
 
 TEST(Bvh, WriterUsesStandardLayout) {
