@@ -14,6 +14,7 @@
 #include "transgesture/error.hpp"
 #include "transgesture/fileio.hpp"
 #include "transgesture/genea.hpp"
+#include "transgesture/skeleton.hpp"
 #include "transgesture/synth.hpp"
 
 namespace fs = std::filesystem;
@@ -318,6 +319,15 @@ TEST(SynthGesture, WristSpeedFollowsRecentAudioEnergy) {
   EXPECT_GT(r, r_now + 0.1) << r << " vs " << r_now;
 }
 
+TEST(SynthGesture, TestFkAgreesWithLibraryFk) {
+  // The positions these tests reason about match the library's forward kinematics.
+  const Analysed& a = corpus()[1];
+  const FrameMatrix lib = joint_positions(a.take.motion);
+  for (int f = 0; f < a.take.motion.num_frames; f += 97)
+    for (size_t j = 0; j < a.pos[f].size(); ++j)
+      for (int i = 0; i < 3; ++i) ASSERT_NEAR(lib(f, 3 * j + i), a.pos[f][j][i], 1e-9) << "frame " << f << " joint " << j;
+}
+
 TEST(SynthGesture, ArmsRestInPausesAndGestureInFrontWhileSpeaking) {
   for (const Analysed& a : corpus()) {
     const auto& sk = a.take.motion.skeleton;
@@ -354,6 +364,38 @@ TEST(SynthGesture, ArmsRestInPausesAndGestureInFrontWhileSpeaking) {
     ASSERT_GT(speech_frames, 100);
     EXPECT_GT(front / speech_frames, 20) << "dominant hand should be well in front while speaking";
   }
+}
+
+TEST(SynthGesture, HeadNodsAfterPitchAccents) {
+  for (const Analysed& a : corpus()) {
+    const Motion& m = a.take.motion;
+    const int hx = m.skeleton.joints[m.skeleton.require("b_head")].first_channel + 4;  // Xrotation
+    // Head pitch change from just before an accent's vowel to a quarter second after it,
+    // for accents versus unstressed syllables.
+    double accent_rise = 0, plain_rise = 0;
+    int n_accent = 0, n_plain = 0;
+    for (const SynthSyllable& s : a.take.script.syllables) {
+      const int f0 = static_cast<int>(s.vowel_onset * 30), f1 = f0 + 10;
+      if (f1 >= m.num_frames) continue;
+      const double rise = m.frame(f1)[hx] - m.frame(f0)[hx];
+      if (s.accent) accent_rise += rise, ++n_accent;
+      if (!s.stressed) plain_rise += rise, ++n_plain;
+    }
+    ASSERT_GT(n_accent, 10);
+    EXPECT_GT(accent_rise / n_accent, 2.0 + plain_rise / n_plain) << "degrees of forward head pitch";
+  }
+}
+
+TEST(SynthCorpus, UnwritableOutputIsAnError) {
+  const fs::path d = fresh_dir("blocked");
+  write_file_atomic(d.string() + ".file", std::string("x"));
+  try {
+    write_synth_corpus(d.string() + ".file", tiny_config());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(".file"), std::string::npos) << e.what();
+  }
+  fs::remove(d.string() + ".file");
 }
 
 TEST(SynthGesture, LeftAndRightDiffer) {
