@@ -21,7 +21,7 @@ void SynthConfig::Validate() const {
   if (val_takes < 0 || val_takes > 999) bad("val_takes", "must be in [0, 999]");
   if (tst_takes < 0 || tst_takes > 999) bad("tst_takes", "must be in [0, 999]");
   if (trn_takes + val_takes + tst_takes == 0) bad("trn_takes", "no takes requested");
-  if (!(take_minutes >= 0.05 && take_minutes <= 60)) bad("take_minutes", "must be in [0.05, 60]");
+  if (!(take_minutes >= 0.05 && take_minutes <= 20)) bad("take_minutes", "must be in [0.05, 20]");
   if (num_speakers < 1 || num_speakers > 64) bad("num_speakers", "must be in [1, 64]");
   if (sample_rate < 16000 || sample_rate > 192000) bad("sample_rate", "must be in [16000, 192000]");
   if (!(fps >= 10 && fps <= 240)) bad("fps", "must be in [10, 240]");

@@ -19,7 +19,7 @@ struct SynthConfig {
   int trn_takes = 8;
   int val_takes = 2;
   int tst_takes = 2;
-  double take_minutes = 1.0;  // length of every take
+  double take_minutes = 1.0;  // length of every take, in [0.05, 20]
   uint64_t seed = 2022;
   int num_speakers = 4;       // take i of a split is spoken by speaker i % num_speakers
   int sample_rate = 44100;
