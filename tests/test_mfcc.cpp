@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <complex>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +20,20 @@
 
 namespace fs = std::filesystem;
 using namespace transgesture;
+
+// Counts heap allocations while g_count_allocs is set (for the no-allocation test).
+static std::atomic<bool> g_count_allocs{false};
+static std::atomic<long> g_allocs{0};
+void* operator new(size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete[](void* p, size_t) noexcept { std::free(p); }
 
 namespace {
 const double kPi = 3.14159265358979323846;
@@ -298,6 +314,34 @@ TEST(MfccStreaming, ChunkedFeedingEqualsWholeFeeding) {
       }
     }
   }
+}
+
+void benchmark_guard(const void* p) { asm volatile("" : : "g"(p) : "memory"); }
+
+TEST(MfccStreaming, SteadyStateStreamingDoesNotAllocate) {
+  // After warm-up, 10 ms chunks with frames popped as they come: the per-frame path, the
+  // sample buffer and the frame store reuse their memory.
+  const Audio a = noise(16000 * 20, 16000, 8);
+  MfccExtractor ex{MfccConfig{}};
+  auto feed = [&](size_t from, size_t to) {
+    for (size_t pos = from; pos < to; pos += 160) {
+      ex.AcceptWaveform(16000, a.samples.data() + pos, 160);
+      ex.PopFrames(ex.NumFramesReady() - ex.FirstAvailableFrame());
+    }
+  };
+  feed(0, 16000 * 5);
+  g_allocs = 0;
+  g_count_allocs = true;  // the counter itself works
+  { std::vector<float> probe(10); benchmark_guard(probe.data()); }
+  g_count_allocs = false;
+  ASSERT_EQ(g_allocs.load(), 1);
+  const int64_t before = ex.NumFramesReady();
+  g_allocs = 0;
+  g_count_allocs = true;
+  feed(16000 * 5, 16000 * 20);
+  g_count_allocs = false;
+  EXPECT_EQ(g_allocs.load(), 0);
+  EXPECT_EQ(ex.NumFramesReady() - before, 450);  // 15 s at 30 fps
 }
 
 TEST(MfccStreaming, ResetAndPopBehave) {

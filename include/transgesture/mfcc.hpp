@@ -24,8 +24,11 @@
 //
 // Streaming: look-ahead is half a window — frame k becomes ready once the samples up to
 // c_k + n_fft/2 - 1 (199 samples past the centre at 16 kHz: 200 samples, 12.5 ms) have arrived,
-// plus libsoxr's delay when the input is not at sample_rate. Frames whose window reaches past
-// the end of the input are computed when InputFinished() says where the end is.
+// plus libsoxr's delay when the input is not at sample_rate. (Frame 0 also reads sample
+// n_fft/2 through the reflection of sample -n_fft/2, so it needs 201 samples.) Frames whose window reaches past
+// the end of the input are computed when InputFinished() says where the end is. After
+// warm-up, streaming with PopFrames allocates nothing (tested) and buffers ~one window + 16 Ki
+// samples.
 #pragma once
 #include <cstddef>
 #include <cstdint>
