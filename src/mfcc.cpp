@@ -98,7 +98,10 @@ void to_json(nlohmann::json& j, const MfccConfig& c) {
 void from_json(const nlohmann::json& j, MfccConfig& c) {
   if (!j.is_object()) fail("MfccConfig", "expected a JSON object");
   MfccConfig out;
-  for (const auto& [key, v] : j.items()) {
+  for (const auto& item : j.items()) {
+    // Named copies: clang 14 cannot capture structured bindings in lambdas.
+    const std::string key = item.key();
+    const nlohmann::json& v = item.value();
     auto get_int = [&](int& dst) {
       if (!v.is_number_integer()) fail("MfccConfig." + key, "expected an integer");
       const auto x = v.get<int64_t>();
