@@ -1,0 +1,166 @@
+// `transgesture demo`: the newcomer's first run. Every step is this same program run with
+// the subcommand a user would type, so the demo doubles as a worked example of the CLI.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "registry.hpp"
+#include "transgesture/error.hpp"
+#include "transgesture/fileio.hpp"
+
+extern char** environ;
+
+namespace {
+namespace fs = std::filesystem;
+using transgesture::fail;
+
+struct DemoConfig {
+  fs::path out = "demo-out";
+  int trn = 12, val = 2, tst = 1;
+  double minutes = 1.0;
+  int epochs = 15;
+  int hidden = 128;
+  uint64_t seed = 2022;
+  bool render = true;
+};
+
+int run(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return 127;
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) return 127;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+}
+
+std::string self_path() { return fs::read_symlink("/proc/self/exe").string(); }
+
+bool have_program(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::string p = path ? path : "";
+  size_t start = 0;
+  while (start <= p.size()) {
+    const size_t end = p.find(':', start);
+    const std::string dir = p.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    if (!dir.empty() && access((fs::path(dir) / name).c_str(), X_OK) == 0) return true;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return false;
+}
+
+class Steps {
+ public:
+  explicit Steps(int total) : total_(total), start_(std::chrono::steady_clock::now()) {}
+  void step(const std::string& what, std::vector<std::string> args) {
+    std::printf("\n[%d/%d] %s\n  $ transgesture", ++n_, total_, what.c_str());
+    for (const auto& a : args) std::printf(" %s", a.c_str());
+    std::printf("\n");
+    std::fflush(stdout);
+    args.insert(args.begin(), self_path());
+    if (int rc = run(args); rc != 0) fail("demo", "step '" + what + "' failed with exit code " + std::to_string(rc));
+  }
+  double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+ private:
+  int n_ = 0, total_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, double secs) {
+  const fs::path o = c.out;
+  std::printf("\nDone in %.0f s. Outputs under %s/:\n", secs, o.string().c_str());
+  std::printf("  corpus/          synthetic speech + gestures in the GENEA 2022 layout (trn/ val/ tst/)\n");
+  std::printf("  cache/           MFCC and exponential-map features (index.json + .npy)\n");
+  std::printf("  run/             model.safetensors, metrics.csv (loss per epoch), checkpoints/\n");
+  std::printf("  generated/       BVH gestures for held-out val and tst speech%s\n", espeak ? " and for espeak-ng speech" : "");
+  std::printf("  evaluation.json  objective measures of generated vs ground-truth val motion\n");
+  if (c.render) std::printf("  video/           side-by-side MP4 (generated | ground truth) and PNG contact sheets\n");
+  const auto& s = ev.contains("overall") ? ev["overall"] : ev;
+  auto num = [&](const char* a, const char* b) -> double {
+    if (s.contains(a) && s[a].contains(b) && s[a][b].is_number()) return s[a][b].get<double>();
+    return NAN;
+  };
+  std::printf("\nWhat the numbers mean (full table in evaluation.json; see README 'Evaluation'):\n");
+  std::printf("  std ratio (generated / ground truth) of the joint angles: %.2f — how much of the natural\n"
+              "    motion range the model reproduces (the paper reached 0.39 on GENEA data).\n", num("expmap", "std_ratio"));
+  std::printf("  Hellinger distance of joint-speed histograms: %.3f — 0 means the speed distributions match.\n",
+              num("positions", "hellinger_speed"));
+  std::printf("  This demo trains %d epochs on %d synthetic minutes (the paper: 10 epochs on ~18 h of GENEA data).\n",
+              c.epochs, static_cast<int>(c.trn * c.minutes));
+}
+
+void run_demo(const DemoConfig& c) {
+  const fs::path o = c.out;
+  fs::create_directories(o);
+  const bool espeak = have_program("espeak-ng");
+  const std::string seed = std::to_string(c.seed);
+  Steps s(espeak ? 9 : 7);
+  s.step("Synthesise a speech-and-gesture corpus", {"synth", "--out", (o / "corpus").string(), "--seed", seed, "--trn",
+         std::to_string(c.trn), "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", std::to_string(c.minutes)});
+  s.step("Extract features into a cache", {"prepare", "--data", (o / "corpus").string(), "--out", (o / "cache").string()});
+  s.step("Train a small TransGesture model (fewer epochs than the paper)",
+         {"train", "--data", (o / "cache").string(), "--out", (o / "run").string(), "--epochs", std::to_string(c.epochs),
+          "--hidden", std::to_string(c.hidden), "--seed", seed});
+  const std::string model = (o / "run" / "model.safetensors").string();
+  s.step("Generate gestures for held-out speech", {"generate", "--model", model, "--audio", (o / "corpus/val/wav").string(),
+         "--out", (o / "generated/val").string()});
+  if (espeak) {
+    fs::create_directories(o / "speech");
+    const std::string wav = (o / "speech/espeak.wav").string();
+    std::printf("\n  $ espeak-ng -w %s \"...\"\n", wav.c_str());
+    if (run({"/usr/bin/env", "espeak-ng", "-w", wav, "Hello! This is real synthetic speech from espeak. "
+             "The model has only ever heard our toy voices, so see how its gestures follow this voice."}) != 0)
+      fail("demo", "espeak-ng failed");
+    s.step("Generate gestures for espeak-ng speech", {"generate", "--model", model, "--audio", wav, "--out", (o / "generated/espeak.bvh").string()});
+  }
+  s.step("Evaluate against the held-out ground truth", {"evaluate", "--pred", (o / "generated/val").string(), "--gt",
+         (o / "corpus/val/bvh").string(), "--json", (o / "evaluation.json").string()});
+  const std::string take = "val_2022_v1_000";
+  const std::string gen = (o / "generated/val" / (take + ".bvh")).string();
+  const std::string gt = (o / "corpus/val/bvh" / (take + ".bvh")).string();
+  const std::string audio = (o / "corpus/val/wav" / (take + ".wav")).string();
+  if (c.render) {
+    fs::create_directories(o / "video");
+    s.step("Render generated | ground truth side by side, with audio", {"render", "--bvh", gen, "--audio", audio, "--compare", gt,
+           "--out", (o / "video" / (take + "_compare.mp4")).string()});
+    s.step("Render a contact sheet", {"render", "--bvh", gen, "--compare", gt, "--out", (o / "video" / (take + "_sheet.png")).string()});
+    if (espeak)
+      s.step("Render the espeak-ng gestures", {"render", "--bvh", (o / "generated/espeak.bvh").string(), "--audio",
+             (o / "speech/espeak.wav").string(), "--out", (o / "video/espeak.mp4").string()});
+  }
+  nlohmann::json ev = nlohmann::json::object();
+  try {
+    ev = nlohmann::json::parse(transgesture::read_file(o / "evaluation.json"));
+  } catch (const nlohmann::json::exception& e) {
+    fail((o / "evaluation.json").string(), e.what());
+  }
+  print_summary(c, ev, espeak, s.seconds());
+}
+
+transgesture::cli::Register reg([](CLI::App& app) {
+  auto c = std::make_shared<DemoConfig>();
+  CLI::App* cmd = app.add_subcommand("demo", "Synthesise data, train a small model, generate, evaluate and render (about 5-10 min)");
+  cmd->add_option("--out", c->out, "Output folder")->capture_default_str();
+  cmd->add_option("--epochs", c->epochs, "Training epochs")->capture_default_str();
+  cmd->add_option("--hidden", c->hidden, "Hidden size of the network")->capture_default_str();
+  cmd->add_option("--trn", c->trn, "Training takes")->capture_default_str();
+  cmd->add_option("--minutes", c->minutes, "Minutes per take")->capture_default_str();
+  cmd->add_option("--seed", c->seed, "Random seed")->capture_default_str();
+  cmd->add_flag("--no-render", [c](int64_t) { c->render = false; }, "Skip the videos and contact sheets");
+  cmd->callback([c] { run_demo(*c); });
+});
+
+}  // namespace
