@@ -1,0 +1,42 @@
+// `transgesture evaluate`: Table 1 exp-map statistics and GENEA 2022 numerical measures of
+// predicted BVH files against ground truth (files or folders matched by stem).
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "registry.hpp"
+#include "transgesture/fileio.hpp"
+#include "transgesture/metrics.hpp"
+
+namespace {
+
+struct Args {
+  std::string pred, gt, json;
+  transgesture::EvalConfig config;
+};
+
+void run(const Args& a) {
+  const transgesture::EvalReport rep = transgesture::evaluate_paths(a.pred, a.gt, a.config);
+  for (const std::string& w : rep.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  std::fputs(rep.table().c_str(), stdout);
+  if (!a.json.empty()) {
+    transgesture::write_file_atomic(a.json, rep.to_json().dump(2) + "\n");
+    std::printf("wrote %s\n", a.json.c_str());
+  }
+}
+
+transgesture::cli::Register reg([](CLI::App& app) {
+  auto a = std::make_shared<Args>();
+  CLI::App* c = app.add_subcommand("evaluate", "Compare predicted BVH motion with ground truth (Table 1 + GENEA measures)");
+  c->add_option("--pred", a->pred, "Predicted BVH file or folder")->required();
+  c->add_option("--gt", a->gt, "Ground-truth BVH file or folder (matched by file stem)")->required();
+  c->add_option("--json", a->json, "Also write every number to this JSON file");
+  c->add_option("--joints", a->config.joints,
+                "Joint set for the exp-map statistics: upper-body (default), upper-body-fingers, full-body, all, or a file");
+  c->add_option("--bin-width", a->config.bin_width, "Speed histogram bin width in cm/s (default 0.05)");
+  c->add_flag("--positions-on-joint-set", a->config.positions_on_joint_set,
+              "Position measures on the joint set only (default: every joint that is not an end site)");
+  c->callback([a] { run(*a); });
+});
+
+}  // namespace
