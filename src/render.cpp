@@ -40,13 +40,28 @@ void draw_capsule(Image& img, const Eigen::Vector2d& a, const Eigen::Vector2d& b
   const int y1 = std::min(img.height - 1, static_cast<int>(std::ceil(std::max(a.y(), b.y()) + r + 1)));
   const Eigen::Vector2d ab = b - a;
   const double len2 = ab.squaredNorm();
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x) {
+  const double reach = r + 1;
+  for (int y = y0; y <= y1; ++y) {
+    // Only the part of the segment within `reach` of this row can cover its pixels.
+    double t0 = 0, t1 = 1;
+    if (std::abs(ab.y()) > 1e-12) {
+      t0 = (y - reach - a.y()) / ab.y(), t1 = (y + reach - a.y()) / ab.y();
+      if (t0 > t1) std::swap(t0, t1);
+      t0 = std::max(t0, 0.0), t1 = std::min(t1, 1.0);
+      if (t0 > t1) continue;
+    } else if (std::abs(a.y() - y) > reach) {
+      continue;
+    }
+    const double xa = a.x() + t0 * ab.x(), xb = a.x() + t1 * ab.x();
+    const int xs = std::max(x0, static_cast<int>(std::floor(std::min(xa, xb) - reach)));
+    const int xe = std::min(x1, static_cast<int>(std::ceil(std::max(xa, xb) + reach)));
+    for (int x = xs; x <= xe; ++x) {
       const Eigen::Vector2d p(x, y);
       const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
       const double cov = std::clamp(r + 0.5 - (p - a - t * ab).norm(), 0.0, 1.0);
       if (cov > 0) blend(img, x, y, c, cov);
     }
+  }
 }
 
 std::string lower(std::string s) {
