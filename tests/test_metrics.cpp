@@ -243,6 +243,19 @@ TEST(EvaluateCli, WritesJsonThatParsesBack) {
   EXPECT_NEAR(j["overall"]["positions"]["hellinger_speed"].get<double>(), 0, 1e-12);
   EXPECT_NEAR(j["overall"]["expmap"]["std_ratio"].get<double>(), 1, 1e-12);
   EXPECT_GT(j["overall"]["positions"]["gt_jerk"].get<double>(), 0);
+  // A shorter ground truth: aligned, with the warning on stderr.
+  tg::Motion shorter = m;
+  shorter.num_frames = m.num_frames - 5;
+  shorter.values.resize(static_cast<size_t>(shorter.num_frames) * m.skeleton.num_channels());
+  tg::write_bvh(g / "take.bvh", shorter);
+  const fs::path err = fs::temp_directory_path() / "tg_metrics_cli.err";
+  ASSERT_EQ(std::system((cli + " evaluate --pred " + p.string() + " --gt " + g.string() + " --json " + json.string() +
+                         " > /dev/null 2> " + err.string()).c_str()),
+            0);
+  EXPECT_NE(tg::read_file(err).find("warning: take: frame counts differ"), std::string::npos) << tg::read_file(err);
+  const nlohmann::json j2 = nlohmann::json::parse(tg::read_file(json));
+  EXPECT_EQ(j2["overall"]["frames"], shorter.num_frames);
+  EXPECT_EQ(j2["warnings"].size(), 1u);
   EXPECT_NE(std::system((cli + " evaluate --pred " + p.string() + " --gt /nonexistent 2>/dev/null").c_str()), 0);
   EXPECT_NE(std::system((cli + " evaluate --pred " + p.string() + " --gt " + g.string() +
                          " --bin-width -1 2>/dev/null >/dev/null").c_str()),
