@@ -295,4 +295,9 @@ TEST(RenderErrors, BadInputIsAnError) {
   EXPECT_NE(std::system((cli + " --out " + (dir / "o.png").string() + " --size 12 2>/dev/null").c_str()), 0);
   EXPECT_NE(std::system((cli + " --out " + (dir / "o.avi").string() + " 2>/dev/null").c_str()), 0);
   EXPECT_FALSE(fs::exists(dir / "o.png"));
+  // No ffmpeg on PATH: a clear error, no output.
+  const fs::path err = dir / "err.txt";
+  EXPECT_NE(std::system(("PATH=/nonexistent " + cli + " --out " + (dir / "o.mp4").string() + " 2> " + err.string()).c_str()), 0);
+  EXPECT_NE(tg::read_file(err).find("ffmpeg not found"), std::string::npos) << tg::read_file(err);
+  EXPECT_FALSE(fs::exists(dir / "o.mp4"));
 }
