@@ -189,7 +189,11 @@ void read_checkpoint(const std::filesystem::path& path, const TrainConfig& cfg, 
     arch("output_dim (3 * joints of the cache)", saved_arch.output_dim, a.output_dim);
     arch("gru_layers", saved_arch.gru_layers, a.gru_layers);
     check_resume_config(train_config_from_json(json::parse(in.metadata_at("config"))), cfg, where);
-    take_weights(in, net);
+    SafeTensors weights;  // take_weights rejects the optimiser's tensors
+    weights.source = in.source;
+    for (const auto& [name, t] : in.tensors)
+      if (name.rfind("adam.", 0) != 0 && name.rfind("best.", 0) != 0) weights.tensors.emplace(name, t);
+    take_weights(weights, net);
     const size_t n = net.num_params();
     adam.m.assign(n, 0.f);
     adam.v.assign(n, 0.f);

@@ -123,8 +123,8 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
   const ChunkSet& trn = data.trn;
   const int B = cfg.batch, T = cfg.chunk;
   const int64_t per_epoch = batches_per_epoch(trn.size(), B);
-  int64_t total_steps = per_epoch * cfg.epochs;
-  if (cfg.max_steps > 0) total_steps = std::min(total_steps, cfg.max_steps);
+  const int64_t schedule_steps = per_epoch * cfg.epochs;  // max_steps does not change the schedule
+  const int64_t total_steps = cfg.max_steps > 0 ? std::min(schedule_steps, cfg.max_steps) : schedule_steps;
   std::vector<float> bx(size_t(B) * T * trn.input_dim), by(size_t(B) * T * trn.output_dim);
 
   size_t frames_left = 0;
@@ -144,7 +144,7 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
       const int count = int(std::min<int64_t>(B, int64_t(trn.size()) - b * B));
       trn.gather(order.data() + b * B, count, bx.data(), by.data());
       net.zero_grad();
-      const double p = scheduled_probability(st.global_step, total_steps);
+      const double p = scheduled_probability(st.global_step, schedule_steps);
       const nn::LossTerms lt = net.forward_backward(bx.data(), by.data(), count, T, cfg.feedback, cfg.loss, p, st.rng);
       if (!finite(lt))
         fail("training", "loss is not finite (" + std::to_string(lt.total) + ") at epoch " + std::to_string(epoch) +
