@@ -154,7 +154,7 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
       st.sums.add(lt, count, T);
       ++st.global_step;
       ++st.step_in_epoch;
-      bar.set_note("loss " + std::to_string(lt.total));
+      bar.set_note("epoch " + std::to_string(epoch) + "/" + std::to_string(cfg.epochs) + " loss " + std::to_string(lt.total));
       bar.advance(size_t(count) * T);
     }
     if (st.step_in_epoch == 0) break;  // max_steps reached exactly at an epoch boundary
