@@ -28,8 +28,10 @@ struct DemoConfig {
   fs::path out = "demo-out";
   int trn = 12, val = 2, tst = 1;
   double minutes = 1.0;
-  int epochs = 15;
+  int epochs = 6;
   int hidden = 128;
+  int stride = 32;  // overlapping chunks: many more optimiser steps from a few minutes of data
+  bool statistical_losses = true;  // off: the paper's ablation (lambda_mean = lambda_var = 0)
   uint64_t seed = 2022;
   bool render = true;
 };
@@ -98,8 +100,9 @@ void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, d
               "    motion range the model reproduces (the paper reached 0.39 on GENEA data).\n", num("expmap", "std_ratio"));
   std::printf("  Hellinger distance of joint-speed histograms: %.3f — 0 means the speed distributions match.\n",
               num("positions", "hellinger_speed"));
-  std::printf("  This demo trains %d epochs on %d synthetic minutes (the paper: 10 epochs on ~18 h of GENEA data).\n",
-              c.epochs, static_cast<int>(c.trn * c.minutes));
+  std::printf("  This demo trains %d epochs (hidden size %d, chunks every %d frames) on %d synthetic minutes;\n"
+              "    the paper trained 10 epochs (hidden size 256, non-overlapping chunks) on ~18 h of GENEA data.\n",
+              c.epochs, c.hidden, c.stride, static_cast<int>(c.trn * c.minutes));
 }
 
 void run_demo(const DemoConfig& c) {
@@ -111,9 +114,11 @@ void run_demo(const DemoConfig& c) {
   s.step("Synthesise a speech-and-gesture corpus", {"synth", "--out", (o / "corpus").string(), "--seed", seed, "--trn",
          std::to_string(c.trn), "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", std::to_string(c.minutes)});
   s.step("Extract features into a cache", {"prepare", "--data", (o / "corpus").string(), "--out", (o / "cache").string()});
-  s.step("Train a small TransGesture model (fewer epochs than the paper)",
-         {"train", "--data", (o / "cache").string(), "--out", (o / "run").string(), "--epochs", std::to_string(c.epochs),
-          "--hidden", std::to_string(c.hidden), "--seed", seed});
+  std::vector<std::string> train = {"train", "--data", (o / "cache").string(), "--out", (o / "run").string(), "--epochs",
+                                    std::to_string(c.epochs), "--hidden", std::to_string(c.hidden), "--stride",
+                                    std::to_string(c.stride), "--seed", seed};
+  if (!c.statistical_losses) train.insert(train.end(), {"--lambda-mean", "0", "--lambda-var", "0"});
+  s.step("Train a small TransGesture model (fewer epochs than the paper)", train);
   const std::string model = (o / "run" / "model.safetensors").string();
   s.step("Generate gestures for held-out speech", {"generate", "--model", model, "--audio", (o / "corpus/val/wav").string(),
          "--out", (o / "generated/val").string()});
@@ -159,6 +164,9 @@ transgesture::cli::Register reg([](CLI::App& app) {
   cmd->add_option("--trn", c->trn, "Training takes")->capture_default_str();
   cmd->add_option("--minutes", c->minutes, "Minutes per take")->capture_default_str();
   cmd->add_option("--seed", c->seed, "Random seed")->capture_default_str();
+  cmd->add_option("--stride", c->stride, "Frames between training chunk starts")->capture_default_str();
+  cmd->add_flag("--no-statistical-losses", [c](int64_t) { c->statistical_losses = false; },
+                "Ablation: train without the mean and variance losses");
   cmd->add_flag("--no-render", [c](int64_t) { c->render = false; }, "Skip the videos and contact sheets");
   cmd->callback([c] { run_demo(*c); });
 });
