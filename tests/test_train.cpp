@@ -16,6 +16,7 @@
 #include "transgesture/error.hpp"
 #include "transgesture/fileio.hpp"
 #include "transgesture/model_file.hpp"
+#include "transgesture/npy.hpp"
 #include "transgesture/safetensors.hpp"
 #include "transgesture/synth.hpp"
 #include "transgesture/train.hpp"
@@ -121,6 +122,16 @@ std::string csv_without_rate(const fs::path& p) {
   return out;
 }
 
+// Removes this process's temporary folders at the end.
+class Cleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(fs::temp_directory_path() / ("tg_train_" + std::to_string(::getpid())), ec);
+  }
+};
+const auto* const cleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+
 }  // namespace
 
 TEST(TrainConfig, ValidateNamesTheField) {
@@ -195,6 +206,19 @@ TEST(TrainData, ShortTakesAreSkippedAndNoChunkIsAnError) {
   EXPECT_EQ(no_val.val.size(), 0u);
   ASSERT_EQ(no_val.notes.size(), 1u);
   EXPECT_NE(no_val.notes[0].find("without validation"), std::string::npos);
+}
+
+TEST(TrainData, NonFiniteCacheValuesAreRejectedNamingTheTake) {
+  const fs::path copy = fresh_dir("nan_cache") / "cache";
+  fs::copy(cache_no_val(), copy, fs::copy_options::recursive);
+  const DatasetCache c = read_cache(copy);
+  const CacheTake& take = *c.split("trn")[1];
+  TakeArrays a = load_take(c, take);
+  a.motion[5 * c.output_dim() + 3] = NAN;
+  write_npy(c.motion_path(take), a.motion.data(), size_t(a.frames), size_t(c.output_dim()));
+  const std::string e = error_of([&] { load_train_data(c, 64, 64); });
+  EXPECT_NE(e.find(take.name), std::string::npos) << e;
+  EXPECT_NE(e.find("frame 5, column 3 is not finite"), std::string::npos) << e;
 }
 
 TEST(TrainData, EpochOrderIsASeededPermutation) {
