@@ -187,6 +187,8 @@ double Generator::LookaheadSeconds() const {
   return double(m.LookAhead()) / m.sample_rate + SmoothingLookahead() / fps();
 }
 
+size_t Generator::WeightBytes() const { return impl_->packed.bytes(); }
+
 int Generator::Step(std::span<Stream* const> streams, StepBatch& ws) const {
   return StepImpl(*impl_, streams, ws.buffers());
 }

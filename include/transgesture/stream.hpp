@@ -108,6 +108,7 @@ class Generator {
   // look-ahead: the algorithmic latency is LookaheadSeconds().
   int SmoothingLookahead() const;
   double LookaheadSeconds() const;
+  size_t WeightBytes() const;  // packed weights read per step
 
   const detail::GeneratorImpl& impl() const { return *impl_; }
 
