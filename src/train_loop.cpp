@@ -131,8 +131,12 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
   for (int64_t s = st.global_step; s < total_steps; ++s)
     frames_left += size_t(std::min<int64_t>(B, int64_t(trn.size()) - (s % per_epoch) * B)) * T;
   Progress bar("train", frames_left, "frames");
-  bar.quiet = !cfg.progress;
+  bar.quiet = !cfg.progress || frames_left == 0;
   bool stop = st.global_step >= total_steps;
+  if (stop && cfg.resume)
+    say("the run is already complete (" + std::to_string(st.epoch) + " epochs, " + std::to_string(st.global_step) +
+            " steps): nothing to train",
+        res);
   for (int epoch = st.epoch + 1; epoch <= cfg.epochs && !stop; ++epoch) {
     const std::vector<uint32_t> order = epoch_order(trn.size(), cfg.seed, epoch);
     auto t0 = std::chrono::steady_clock::now();
