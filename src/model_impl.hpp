@@ -3,6 +3,7 @@
 #pragma once
 #include <vector>
 
+#include "nn_packed.hpp"
 #include "transgesture/model.hpp"
 
 namespace transgesture::detail {
@@ -29,12 +30,30 @@ struct Layout {
   static Layout of(const ModelConfig& c);
 };
 
+// One network's weights packed for the per-step products (forward "f": y = x W^T, backward
+// "b": dx = dy W). The encoder needs only the recurrent ones.
+template <class T>
+struct NetPacks {
+  nn::PackedMatrix<T> fc_in_f, fc_in_b, fc_out_f, fc_out_b;
+  std::vector<nn::PackedMatrix<T>> wih_f, wih_b, whh_f, whh_b;
+  void pack(const T* p, const NetOffsets& o, int in, int h, int layers, bool all, bool backward);
+};
+
+// All packed weights of the model, rebuilt from the parameters at each training call.
+template <class T>
+struct Packs {
+  NetPacks<T> enc, pre;
+  nn::PackedMatrix<T> joint_f, joint_b;
+  void pack(const ModelConfig& c, const Layout& L, const T* p, bool stepwise_pre, bool backward);
+};
+
 // Activations of one network over `steps` x `batch` rows (row t*batch + b), and, if
 // `train`, the buffers of its backward pass.
 template <class T>
 struct NetTrace {
   NetTrace(int in, int hidden, int layers, int batch, int steps, bool train);
   int in, h, layers, batch, steps;
+  const NetPacks<T>* pk = nullptr;  // if set, per-step products use the packed kernel
   std::vector<T> x, a, xhat_in, rstd_in, u, gh, xhat_g, rstd_g, v, xhat_o, rstd_o, e;
   std::vector<std::vector<T>> gi, gates, ghn, hs;  // per layer; hs has steps+1 slots
   // backward
@@ -73,6 +92,7 @@ struct Worker {
   NetTrace<T> enc, pre;
   std::vector<T> s, yhat, y, dyhat, dout, ds, grad;
   std::vector<uint8_t> mask;
+  const Packs<T>* packs = nullptr;  // shared, read-only during a call
 };
 
 // Inference buffers for B streams, one step.

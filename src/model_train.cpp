@@ -25,6 +25,16 @@ Worker<T>::Worker(const ModelConfig& c, int batch_, int steps_)
   mask.assign(n, 0);
 }
 
+template <class T>
+void Packs<T>::pack(const ModelConfig& c, const Layout& L, const T* p, bool stepwise_pre,
+                    bool backward) {
+  const int H = c.hidden, D = c.output_dim, layers = c.gru_layers;
+  enc.pack(p, L.enc, c.input_dim, H, layers, false, backward);
+  pre.pack(p, L.pre, D, H, layers, stepwise_pre, backward);
+  joint_f.pack_transposed(p + L.joint_w, D, H);
+  if (backward) joint_b.pack_plain(p + L.joint_w, D, H);
+}
+
 namespace {
 
 // Gathers rows [b0, b0+nb) of a [B,T,w] batch into time-major [T,nb,w].
@@ -65,7 +75,10 @@ void joint_forward(const ModelConfig& c, const Layout& L, const T* p, Worker<T>&
   T* s = wk.s.data() + r0 * H;
   for (size_t i = 0; i < n * H; ++i) s[i] = e[i] + q[i];
   T* o = wk.yhat.data() + r0 * c.output_dim;
-  linear_forward<T>(int(n), c.hidden, c.output_dim, s, p + L.joint_w, p + L.joint_b, o);
+  if (nt == 1 && wk.packs)
+    packed_gemm<T>(int(n), s, c.hidden, wk.packs->joint_f, o, c.output_dim, p + L.joint_b, false);
+  else
+    linear_forward<T>(int(n), c.hidden, c.output_dim, s, p + L.joint_w, p + L.joint_b, o);
   tanh_forward<T>(n * c.output_dim, o, o);
 }
 
@@ -75,8 +88,11 @@ void joint_backward(const ModelConfig& c, const Layout& L, const T* p, Worker<T>
   const size_t r0 = size_t(t0) * wk.batch, n = size_t(nt) * wk.batch, D = c.output_dim;
   T* dout = wk.dout.data() + r0 * D;
   tanh_backward<T>(n * D, wk.yhat.data() + r0 * D, wk.dyhat.data() + r0 * D, dout);
-  linear_backward_input<T>(int(n), c.hidden, c.output_dim, dout, p + L.joint_w,
-                           wk.ds.data() + r0 * c.hidden, false);
+  T* ds = wk.ds.data() + r0 * c.hidden;
+  if (nt == 1 && wk.packs)
+    packed_gemm<T>(int(n), dout, int(D), wk.packs->joint_b, ds, c.hidden, nullptr, false);
+  else
+    linear_backward_input<T>(int(n), c.hidden, c.output_dim, dout, p + L.joint_w, ds, false);
 }
 
 template <class T>
@@ -152,11 +168,16 @@ nn::LossTerms Model<T>::evaluate(const T* x, const T* y, int batch, int steps,
   if (int(workers_.size()) != nw) workers_.resize(nw);
   const int D = cfg_.output_dim;
   std::vector<LossSums> sums(nw);
+  if (!packs_) packs_ = std::make_unique<detail::Packs<T>>();
+  packs_->pack(cfg_, L, data_.data(), !seq_pre, backward);
   auto job = [&](int i) {
     const int b0 = batch * i / nw, nb = batch * (i + 1) / nw - b0;
     auto& wk = workers_[i];
     if (!wk || wk->batch != nb || wk->steps != steps)
       wk = std::make_unique<detail::Worker<T>>(cfg_, nb, steps);
+    wk->packs = packs_.get();
+    wk->enc.pk = &packs_->enc;
+    wk->pre.pk = &packs_->pre;
     for (int t = 0; t < steps; ++t)
       std::copy_n(mask + size_t(t) * batch + b0, nb, wk->mask.data() + size_t(t) * nb);
     detail::to_time_major(x, steps, cfg_.input_dim, b0, nb, wk->enc.x.data());
@@ -217,6 +238,7 @@ nn::LossTerms Model<T>::loss_only(const T* x, const T* y, int batch, int steps,
 
 #define TG_INSTANTIATE(T)                                                                     \
   template struct detail::Worker<T>;                                                         \
+  template struct detail::Packs<T>;                                                         \
   template void Model<T>::set_threads(int, int);                                             \
   template nn::LossTerms Model<T>::evaluate(const T*, const T*, int, int, const uint8_t*,    \
                                             const nn::LossWeights&, bool, bool, T*);         \

@@ -74,6 +74,8 @@ struct StepBuffers;
 template <class T>
 struct Worker;
 struct Layout;
+template <class T>
+struct Packs;
 }  // namespace detail
 
 // Preallocated scratch for Model::step on B streams; step() never allocates.
@@ -140,6 +142,7 @@ class Model {
   std::vector<T> data_, grad_;
   int workers_n_ = 1;
   std::vector<std::unique_ptr<detail::Worker<T>>> workers_;
+  std::unique_ptr<detail::Packs<T>> packs_;  // weights packed for the per-step products
 };
 
 extern template class Model<float>;

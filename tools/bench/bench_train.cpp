@@ -2,6 +2,7 @@
 // on random data, plus a forward-only figure, for comparison with
 // tests/reference/bench_torch_train.py.
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -25,6 +26,14 @@ struct Options {
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// CPU seconds of the whole process (all threads): frames per CPU-second is a load-robust
+// proxy when other jobs share the cores.
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 void run(const Options& o) {
@@ -51,14 +60,18 @@ void run(const Options& o) {
     };
     train_step();  // warm-up: allocates the workers' buffers
     auto t0 = Clock::now();
+    const double c0 = cpu_seconds();
     for (int s = 0; s < o.steps; ++s) train_step();
     const double fps = frames * o.steps / seconds_since(t0);
+    const double cps = frames * o.steps / (cpu_seconds() - c0);
     if (o.json)
-      std::printf("{\"bench\": \"train\", \"feedback\": \"%s\", \"frames_per_s\": %.1f}\n",
-                  name.c_str(), fps);
+      std::printf("{\"bench\": \"train\", \"feedback\": \"%s\", \"frames_per_s\": %.1f, "
+                  "\"frames_per_cpu_s\": %.1f}\n",
+                  name.c_str(), fps, cps);
     else
-      std::printf("train %-9s %10.1f frames/s  (batch %d x %d, H %d, D %d, %d workers)\n",
-                  name.c_str(), fps, o.batch, o.chunk, o.hidden, o.output_dim, o.threads);
+      std::printf("train %-9s %10.1f frames/s %10.1f frames/CPU-s  (batch %d x %d, H %d, D %d, "
+                  "%d workers)\n",
+                  name.c_str(), fps, cps, o.batch, o.chunk, o.hidden, o.output_dim, o.threads);
     if (!o.forward) continue;
     auto mask = make_feedback_mask(f, o.batch, o.chunk, 0.5, rng);
     t0 = Clock::now();
