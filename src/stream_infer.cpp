@@ -80,14 +80,23 @@ void apply_typed(const PackedLinear& L, const W* w, int batch, const float* x, i
     return (scaled ? acc * L.scale[r] : acc) + L.bias[r];
   };
   int r = 0;
+  if (batch == 1) {
+    // Eight independent FMA chains hide the FMA latency. Each row's arithmetic (one chain
+    // over k, then hsum) is the same in every block shape, so this equals the batched path.
+    float acc[8];
+    for (; r + 8 <= L.out; r += 8) {
+      dot_rows<8>(w + size_t(r) * n, n, x, n, acc);
+      for (int i = 0; i < 8; ++i) y[r + i] = finish(r + i, acc[i]);
+    }
+    for (; r < L.out; ++r) {
+      dot_rows<1>(w + size_t(r) * n, n, x, n, acc);
+      y[r] = finish(r, acc[0]);
+    }
+    return;
+  }
   for (; r + 4 <= L.out; r += 4) {
     const W* wr = w + size_t(r) * n;
     float acc[4], acc1[4];
-    if (batch == 1) {
-      dot_rows<4>(wr, n, x, n, acc);
-      for (int i = 0; i < 4; ++i) y[r + i] = finish(r + i, acc[i]);
-      continue;
-    }
     const float* wf;
     if constexpr (std::is_same_v<W, float>) {
       wf = wr;

@@ -15,7 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "transgesture/error.hpp"
-#include "transgesture/generate.hpp"
+#include "transgesture/transgesture.hpp"  // the umbrella header (includes generate.hpp)
 #include "transgesture/genea.hpp"
 #include "transgesture/npy.hpp"
 #include "transgesture/skeleton.hpp"

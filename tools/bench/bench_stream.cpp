@@ -2,6 +2,8 @@
 // stream (network + smoothing + Euler, MFCC separately), generate on a 60 s clip end to end
 // (read WAV, write BVH) and the number of concurrent real-time streams with batched steps on
 // `--threads` threads. Compare with tests/reference/bench_torch_stream.py.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,6 +32,12 @@ struct Options {
   int hidden = 256, threads = 2, frames = 1000, max_streams = 4000;
   bool skip_streams = false;
 };
+
+double thread_cpu_us() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e6 * double(ts.tv_sec) + 1e-3 * double(ts.tv_nsec);
+}
 
 double secs(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -98,13 +106,15 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
   const double mfcc_us = 1e6 * secs(t0) / double(s.PendingSteps());
   StepBatch ws(gen, 1);
   Stream* p = &s;
-  std::vector<double> us, frame(gen.num_channels());
+  std::vector<double> us, cpu, frame(gen.num_channels());
   for (int k = 0; k < 20; ++k) gen.Step({&p, 1}, ws);  // warm-up
   while (s.GetFrames(1, frame.data())) {
   }
   while (s.PendingSteps() > 0 && int(us.size()) < o.frames) {
     t0 = Clock::now();
+    const double c0 = thread_cpu_us();
     gen.Step({&p, 1}, ws);
+    cpu.push_back(thread_cpu_us() - c0);
     us.push_back(1e6 * secs(t0));
     while (s.GetFrames(1, frame.data())) {
     }
@@ -113,13 +123,13 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
   if (o.json) {
     std::printf("{\"bench\": \"blas_floor\", \"us_per_frame_median\": %.2f}\n", floor);
     std::printf("{\"bench\": \"stream\", \"quant\": \"%s\", \"us_per_frame_median\": %.2f, \"us_per_frame_p99\": %.2f, "
-                "\"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
-                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), mfcc_us, gen.WeightBytes());
+                "\"cpu_us_per_frame_median\": %.2f, \"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
+                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), mfcc_us, gen.WeightBytes());
   } else {
     std::printf("blas_floor: %.1f us/frame (plain OpenBLAS fp32 products over the same weights)\n", floor);
     std::printf("stream (%s): %.1f us/frame median, %.1f p99 (network + smoothing + Euler, one stream); "
-                "MFCC %.1f us/frame; weights %.2f MB\n",
-                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), mfcc_us, gen.WeightBytes() / 1e6);
+                "thread CPU time %.1f us/frame median; MFCC %.1f us/frame; weights %.2f MB\n",
+                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), mfcc_us, gen.WeightBytes() / 1e6);
   }
   std::fflush(stdout);
 }

@@ -1,0 +1,65 @@
+// Streaming step micro-benchmarks: one network step (+ smoothing and Euler) for a batch of
+// streams, per weight precision. Counter frames_per_s = stream-frames per second; a stream
+// needs 30 of them per second of audio.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "transgesture/genea.hpp"
+#include "transgesture/skeleton.hpp"
+#include "transgesture/stream.hpp"
+
+namespace {
+using namespace transgesture;
+
+const Generator& generator(Precision p) {
+  static std::vector<std::unique_ptr<Generator>> gens(4);
+  auto& g = gens[int(p)];
+  if (!g) {
+    ModelBundle m;
+    m.net.init(1);
+    m.input_mean.assign(13, -20.0);
+    m.input_std.assign(13, 15.0);
+    m.output_stats.mean.assign(54, 0.0);
+    m.output_stats.scale.assign(54, 0.5);
+    m.joints = named_joint_set("upper-body");
+    m.skeleton_bvh = genea2022_skeleton_bvh();
+    GeneratorOptions o;
+    o.precision = p;
+    g = std::make_unique<Generator>(std::move(m), o);
+  }
+  return *g;
+}
+
+// Streams preloaded with 60 s of audio features; each iteration steps all of them once.
+void BM_Step(benchmark::State& state) {
+  const Generator& gen = generator(Precision(state.range(0)));
+  const int n = int(state.range(1));
+  std::vector<float> audio(16000 * 60);
+  for (size_t i = 0; i < audio.size(); ++i) audio[i] = 0.3f * std::sin(0.05f * float(i)) * std::sin(1e-3f * float(i));
+  std::vector<Stream> streams;
+  std::vector<Stream*> ptrs;
+  for (int i = 0; i < n; ++i) streams.push_back(gen.CreateStream());
+  for (auto& s : streams) ptrs.push_back(&s), s.AcceptWaveform(16000, audio.data(), audio.size());
+  StepBatch ws(gen, n);
+  std::vector<double> frame(gen.num_channels());
+  for (auto _ : state) {
+    if (streams[0].PendingSteps() == 0) {
+      state.PauseTiming();
+      for (auto& s : streams) s.Reset(), s.AcceptWaveform(16000, audio.data(), audio.size());
+      state.ResumeTiming();
+    }
+    gen.Step(ptrs, ws);
+    for (auto& s : streams)
+      while (s.GetFrames(1, frame.data())) {
+      }
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(double(n) * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Step)
+    ->ArgNames({"precision", "streams"})
+    ->ArgsProduct({{int(Precision::fp32), int(Precision::fp16), int(Precision::int16), int(Precision::int8)}, {1, 16, 128}})
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
