@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <new>
 #include <random>
+#include <thread>
 
 #include "transgesture/error.hpp"
 #include "transgesture/generate.hpp"
@@ -307,4 +308,15 @@ TEST(Stream, ErrorsNameTheProblem) {
   GeneratorOptions bad;
   bad.savgol.window = 4;
   EXPECT_THROW(Generator(bundle(), bad), Error);
+}
+
+TEST(Stream, OneGeneratorSharedByThreadsGivesTheSameFrames) {
+  const Generator gen(bundle(), {});
+  const Audio a = speech(1.0, 4), b = speech(1.2, 5);
+  const Generated ra = generate(gen, a), rb = generate(gen, b);
+  std::vector<Generated> got(4);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 4; ++t) pool.emplace_back([&, t] { got[t] = generate(gen, t % 2 ? b : a); });
+  for (auto& t : pool) t.join();
+  for (int t = 0; t < 4; ++t) EXPECT_EQ(got[t].motion.values, (t % 2 ? rb : ra).motion.values) << t;
 }
