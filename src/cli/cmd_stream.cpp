@@ -116,11 +116,12 @@ void run(const Options& o) {
   emit(t0);
   std::fprintf(stderr,
                "stream: %lld frames from %.2f s of audio at %d Hz; algorithmic latency %.1f ms (MFCC half window "
-               "%.1f ms + smoothing look-ahead %.1f ms); compute per frame median %.1f us; read-to-write delay "
+               "%.1f ms + smoothing look-ahead %.1f ms%s); compute per frame median %.1f us; read-to-write delay "
                "median %.2f ms, p99 %.2f ms\n",
                (long long)s.NextFrame(), double(total_samples) / o.rate, o.rate, 1e3 * gen.LookaheadSeconds(),
                1e3 * gen.model().mfcc.LookAhead() / gen.model().mfcc.sample_rate,
-               1e3 * gen.SmoothingLookahead() / gen.fps(), percentile(step_us, 0.5), percentile(delay_ms, 0.5),
+               1e3 * gen.SmoothingLookahead() / gen.fps(),
+               o.rate == gen.model().mfcc.sample_rate ? "" : ", plus the resampler's delay", percentile(step_us, 0.5), percentile(delay_ms, 0.5),
                percentile(delay_ms, 0.99));
 }
 
