@@ -50,20 +50,23 @@ inline void dot_rows(const W* w, size_t stride, const float* x, int n, float* ac
   for (int i = 0; i < R; ++i) acc[i] = hsum(a[i]);
 }
 
-// 4 rows x 2 streams: the same per-(row, stream) arithmetic as dot_rows<4>.
-inline void dot_rows_2x(const float* w, size_t stride, const float* x0, const float* x1, int n,
-                        float* acc0, float* acc1) {
-  __m256 a[4], b[4];
-  for (int i = 0; i < 4; ++i) a[i] = b[i] = _mm256_setzero_ps();
+// 4 rows x S streams: the same per-(row, stream) arithmetic as dot_rows<4> (one chain per
+// row over k, then hsum), with each weight vector loaded once for all S streams.
+template <int S>
+inline void dot_rows_nx(const float* w, size_t stride, const float* const* x, int n, float (*acc)[4]) {
+  __m256 a[S][4];
+  for (int s = 0; s < S; ++s)
+    for (int i = 0; i < 4; ++i) a[s][i] = _mm256_setzero_ps();
   for (int k = 0; k < n; k += 8) {
-    const __m256 u = _mm256_loadu_ps(x0 + k), v = _mm256_loadu_ps(x1 + k);
+    __m256 xv[S];
+    for (int s = 0; s < S; ++s) xv[s] = _mm256_loadu_ps(x[s] + k);
     for (int i = 0; i < 4; ++i) {
       const __m256 wv = _mm256_loadu_ps(w + i * stride + k);
-      a[i] = _mm256_fmadd_ps(wv, u, a[i]);
-      b[i] = _mm256_fmadd_ps(wv, v, b[i]);
+      for (int s = 0; s < S; ++s) a[s][i] = _mm256_fmadd_ps(wv, xv[s], a[s][i]);
     }
   }
-  for (int i = 0; i < 4; ++i) acc0[i] = hsum(a[i]), acc1[i] = hsum(b[i]);
+  for (int s = 0; s < S; ++s)
+    for (int i = 0; i < 4; ++i) acc[s][i] = hsum(a[s][i]);
 }
 
 template <class W>
@@ -96,7 +99,7 @@ void apply_typed(const PackedLinear& L, const W* w, int batch, const float* x, i
   }
   for (; r + 4 <= L.out; r += 4) {
     const W* wr = w + size_t(r) * n;
-    float acc[4], acc1[4];
+    float acc[4];
     const float* wf;
     if constexpr (std::is_same_v<W, float>) {
       wf = wr;
@@ -105,12 +108,12 @@ void apply_typed(const PackedLinear& L, const W* w, int batch, const float* x, i
       wf = scratch;
     }
     int b = 0;
-    for (; b + 2 <= batch; b += 2) {
-      dot_rows_2x(wf, n, x + size_t(b) * ldx, x + size_t(b + 1) * ldx, n, acc, acc1);
-      for (int i = 0; i < 4; ++i) {
-        y[size_t(b) * ldy + r + i] = finish(r + i, acc[i]);
-        y[size_t(b + 1) * ldy + r + i] = finish(r + i, acc1[i]);
-      }
+    float accs[3][4];
+    for (; b + 3 <= batch; b += 3) {
+      const float* xs[3] = {x + size_t(b) * ldx, x + size_t(b + 1) * ldx, x + size_t(b + 2) * ldx};
+      dot_rows_nx<3>(wf, n, xs, n, accs);
+      for (int s = 0; s < 3; ++s)
+        for (int i = 0; i < 4; ++i) y[size_t(b + s) * ldy + r + i] = finish(r + i, accs[s][i]);
     }
     for (; b < batch; ++b) {
       dot_rows<4>(wf, n, x + size_t(b) * ldx, n, acc);
