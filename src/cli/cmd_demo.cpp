@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,13 @@ int run(const std::vector<std::string>& args) {
   int status = 0;
   if (waitpid(pid, &status, 0) < 0) return 127;
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+}
+
+// Shortest text for a double (std::to_string prints "1.000000").
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
 }
 
 std::string self_path() { return fs::read_symlink("/proc/self/exe").string(); }
@@ -112,7 +120,7 @@ void run_demo(const DemoConfig& c) {
   const std::string seed = std::to_string(c.seed);
   Steps s(espeak ? 9 : 7);
   s.step("Synthesise a speech-and-gesture corpus", {"synth", "--out", (o / "corpus").string(), "--seed", seed, "--trn",
-         std::to_string(c.trn), "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", std::to_string(c.minutes)});
+         std::to_string(c.trn), "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", number(c.minutes)});
   s.step("Extract features into a cache", {"prepare", "--data", (o / "corpus").string(), "--out", (o / "cache").string()});
   std::vector<std::string> train = {"train", "--data", (o / "cache").string(), "--out", (o / "run").string(), "--epochs",
                                     std::to_string(c.epochs), "--hidden", std::to_string(c.hidden), "--stride",
