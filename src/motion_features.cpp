@@ -144,8 +144,9 @@ NormStats fit_norm_stats(const std::vector<FrameMatrix>& data) {
   for (const FrameMatrix& m : data)
     for (Eigen::Index r = 0; r < m.rows(); ++r)
       for (Eigen::Index c = 0; c < d; ++c) s.scale[c] = std::max(s.scale[c], std::fabs(m(r, c) - s.mean[c]));
-  for (double& v : s.scale)
-    if (v < 1e-12) v = 1.0;
+  // A (near-)constant dimension gets a tiny scale, not 1: the network's small errors on it
+  // would otherwise come back as visible motion of a joint that never moves in training.
+  for (double& v : s.scale) v = std::max(v, kMinNormScale);
   return s;
 }
 

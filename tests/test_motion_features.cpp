@@ -122,11 +122,15 @@ TEST(MotionFeatures, NormalisationMapsToUnitRangeAndInverts) {
   a << 1, 5, 7, 2, 5, -1, 3, 5, 0;
   b << 4, 5, 2, 5, 5, 1;
   const NormStats s = fit_norm_stats({a, b});
-  // Column 0: values 1..5, mean 3, max deviation 2. Column 1 is constant: scale 1.
+  // Column 0: values 1..5, mean 3, max deviation 2. Column 1 is constant: the minimum scale.
   EXPECT_DOUBLE_EQ(s.mean[0], 3);
   EXPECT_DOUBLE_EQ(s.scale[0], 2);
   EXPECT_DOUBLE_EQ(s.mean[1], 5);
-  EXPECT_DOUBLE_EQ(s.scale[1], 1);
+  EXPECT_DOUBLE_EQ(s.scale[1], kMinNormScale);
+  // Errors on a constant dimension come back (almost) as its constant value.
+  FrameMatrix noisy = s.normalize(a);
+  noisy(0, 1) += 0.05;
+  EXPECT_NEAR(s.denormalize(noisy)(0, 1), 5.0, 1e-7);
   EXPECT_DOUBLE_EQ(s.mean[2], 9.0 / 5);
   EXPECT_DOUBLE_EQ(s.scale[2], 7 - 9.0 / 5);
   const FrameMatrix za = s.normalize(a), zb = s.normalize(b);

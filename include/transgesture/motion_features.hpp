@@ -23,8 +23,11 @@ FrameMatrix motion_expmaps(const Motion& motion, const std::vector<int>& joints)
 Motion resample_motion(const Motion& motion, double target_fps);
 
 // Per-dimension normalisation z = (y − mean) / scale with scale = max|y − mean| over the
-// training data, which maps the training data into [−1, 1]. Dimensions with a range below
-// 1e-12 get scale 1 (so they map to 0 and back to the mean).
+// training data, which maps the training data into [−1, 1]. The scale is at least
+// kMinNormScale, so a dimension that is (nearly) constant in training stays (nearly) constant
+// when the network's output is mapped back, instead of amplifying its errors.
+inline constexpr double kMinNormScale = 1e-6;
+
 struct NormStats {
   std::vector<double> mean;
   std::vector<double> scale;
