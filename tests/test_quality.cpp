@@ -47,16 +47,25 @@ std::map<std::string, double> last_metrics(const fs::path& csv) {
   return row;
 }
 
-// Mean over frames of both wrists' speed (cm/s).
-std::vector<double> wrist_speed(const Motion& m) {
+// Arm activity: height of both wrists (cm, summed). The synthetic speakers raise their hands
+// into a ready pose while speaking and let them fall to rest in pauses.
+std::vector<double> wrist_height(const Motion& m) {
   const FrameMatrix p = joint_positions(m);
-  std::vector<double> s(m.num_frames, 0.0);
+  std::vector<double> h(m.num_frames, 0.0);
   for (const char* name : {"b_l_wrist", "b_r_wrist"}) {
     const int j = m.skeleton.require(name);
-    for (int f = 1; f < m.num_frames; ++f)
-      s[f] += (p.row(f).segment<3>(3 * j) - p.row(f - 1).segment<3>(3 * j)).norm() * m.fps();
+    for (int f = 0; f < m.num_frames; ++f) h[f] += p(f, 3 * j + 1);
   }
-  return s;
+  return h;
+}
+
+std::vector<double> moving_average(const std::vector<double>& x, int w) {
+  std::vector<double> y(x.size(), 0.0);
+  for (size_t i = 0; i < x.size(); ++i) {
+    const size_t a = i >= static_cast<size_t>(w / 2) ? i - w / 2 : 0, b = std::min(x.size(), i + w / 2 + 1);
+    for (size_t k = a; k < b; ++k) y[i] += x[k] / (b - a);
+  }
+  return y;
 }
 
 // RMS of the audio in each frame's 1/fps window.
@@ -86,10 +95,11 @@ double correlation(const std::vector<double>& a, const std::vector<double>& b, i
   return sab / std::sqrt(saa * sbb + 1e-300);
 }
 
-// Best correlation of audio energy with motion speed `lag` frames later, lags 0..12 (0.4 s).
-double best_lagged_correlation(const std::vector<double>& energy, const std::vector<double>& speed) {
+// Best correlation of 1-s averaged audio energy with arm activity up to 0.5 s later.
+double best_lagged_correlation(const std::vector<double>& energy, const std::vector<double>& activity) {
+  const std::vector<double> e = moving_average(energy, 30);
   double best = -1;
-  for (int lag = 0; lag <= 12; ++lag) best = std::max(best, correlation(energy, speed, lag));
+  for (int lag = 0; lag <= 15; ++lag) best = std::max(best, correlation(e, activity, lag));
   return best;
 }
 
@@ -118,15 +128,15 @@ void check_generated_std_at_least_half_of_ground_truth() {
 void check_arm_motion_follows_audio_energy() {
   const fs::path gen = demo_dir() / "generated/val/val_2022_v1_000.bvh";
   const Motion m = read_bvh(gen);
-  const std::vector<double> speed = wrist_speed(m);
+  const std::vector<double> activity = wrist_height(m);
   const Audio own = read_audio(demo_dir() / "corpus/val/wav/val_2022_v1_000.wav");
   const Audio other = read_audio(demo_dir() / "corpus/val/wav/val_2022_v1_001.wav");
-  const double r_own = best_lagged_correlation(frame_energy(own, m.fps(), m.num_frames), speed);
-  const double r_other = best_lagged_correlation(frame_energy(other, m.fps(), m.num_frames), speed);
+  const double r_own = best_lagged_correlation(frame_energy(own, m.fps(), m.num_frames), activity);
+  const double r_other = best_lagged_correlation(frame_energy(other, m.fps(), m.num_frames), activity);
   ::testing::Test::RecordProperty("corr_own_audio", std::to_string(r_own));
   ::testing::Test::RecordProperty("corr_other_audio", std::to_string(r_other));
-  EXPECT_GT(r_own, 0.2);
-  EXPECT_GT(r_own, r_other + 0.1) << "the motion should follow its own audio, not any audio";
+  EXPECT_GT(r_own, 0.5);
+  EXPECT_GT(r_own, r_other + 0.3) << "the motion should follow its own audio, not any audio";
 }
 
 }  // namespace
