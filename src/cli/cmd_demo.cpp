@@ -103,7 +103,7 @@ void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, d
     if (s.contains(a) && s[a].contains(b) && s[a][b].is_number()) return s[a][b].get<double>();
     return NAN;
   };
-  std::printf("\nWhat the numbers mean (full table in evaluation.json; see README 'Evaluation'):\n");
+  std::printf("\nWhat the numbers mean (full table in evaluation.json; see docs/evaluation.md):\n");
   std::printf("  std ratio (generated / ground truth) of the joint angles: %.2f — how much of the natural\n"
               "    motion range the model reproduces (the paper reached 0.39 on GENEA data).\n", num("expmap", "std_ratio"));
   std::printf("  Hellinger distance of joint-speed histograms: %.3f — 0 means the speed distributions match.\n",
@@ -165,7 +165,7 @@ void run_demo(const DemoConfig& c) {
 
 transgesture::cli::Register reg([](CLI::App& app) {
   auto c = std::make_shared<DemoConfig>();
-  CLI::App* cmd = app.add_subcommand("demo", "Synthesise data, train a small model, generate, evaluate and render (about 5-10 min)");
+  CLI::App* cmd = app.add_subcommand("demo", "Synthesise data, train a small model, generate, evaluate and render (a few minutes)");
   cmd->add_option("--out", c->out, "Output folder")->capture_default_str();
   cmd->add_option("--epochs", c->epochs, "Training epochs")->capture_default_str();
   cmd->add_option("--hidden", c->hidden, "Hidden size of the network")->capture_default_str();
