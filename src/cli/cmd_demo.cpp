@@ -95,7 +95,7 @@ void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, d
   std::printf("  corpus/          synthetic speech + gestures in the GENEA 2022 layout (trn/ val/ tst/)\n");
   std::printf("  cache/           MFCC and exponential-map features (index.json + .npy)\n");
   std::printf("  run/             model.safetensors, metrics.csv (loss per epoch), checkpoints/\n");
-  std::printf("  generated/       BVH gestures for held-out val and tst speech%s\n", espeak ? " and for espeak-ng speech" : "");
+  std::printf("  generated/       BVH gestures for the held-out val speech%s\n", espeak ? " and for espeak-ng speech" : "");
   std::printf("  evaluation.json  objective measures of generated vs ground-truth val motion\n");
   if (c.render) std::printf("  video/           side-by-side MP4 (generated | ground truth) and PNG contact sheets\n");
   const auto& s = ev.contains("overall") ? ev["overall"] : ev;
