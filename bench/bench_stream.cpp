@@ -17,14 +17,7 @@ const Generator& generator(Precision p) {
   static std::vector<std::unique_ptr<Generator>> gens(4);
   auto& g = gens[int(p)];
   if (!g) {
-    ModelBundle m;
-    m.net.init(1);
-    m.input_mean.assign(13, -20.0);
-    m.input_std.assign(13, 15.0);
-    m.output_stats.mean.assign(54, 0.0);
-    m.output_stats.scale.assign(54, 0.5);
-    m.joints = named_joint_set("upper-body");
-    m.skeleton_bvh = genea2022_skeleton_bvh();
+    ModelBundle m = untrained_model(ModelConfig{}, 1);
     GeneratorOptions o;
     o.precision = p;
     g = std::make_unique<Generator>(std::move(m), o);

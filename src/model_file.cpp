@@ -6,6 +6,8 @@
 
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
+#include "transgesture/genea.hpp"
+#include "transgesture/skeleton.hpp"
 
 namespace transgesture {
 using nlohmann::json;
@@ -104,6 +106,19 @@ void ModelBundle::Validate() const {
   const Motion sk = parse_bvh(skeleton_bvh, "model.skeleton_bvh");
   if (sk.num_frames < 1) fail("model.skeleton_bvh", "has no template frame");
   for (const auto& j : joints) sk.skeleton.require(j);
+}
+
+ModelBundle untrained_model(const ModelConfig& config, uint64_t seed) {
+  ModelBundle m(config);
+  m.net.init(seed);
+  m.input_mean.assign(config.input_dim, -20.0);
+  m.input_std.assign(config.input_dim, 15.0);
+  m.output_stats.mean.assign(config.output_dim, 0.0);
+  m.output_stats.scale.assign(config.output_dim, 0.5);
+  m.joints = named_joint_set("upper-body");
+  m.skeleton_bvh = genea2022_skeleton_bvh();
+  m.Validate();
+  return m;
 }
 
 SafeTensors model_to_safetensors(const ModelBundle& m) {

@@ -39,14 +39,8 @@ const fs::path& model_path() {
   static const fs::path p = [] {
     ModelConfig c;
     c.hidden = 32;
-    ModelBundle m(c);
-    m.net.init(9);
-    m.input_mean.assign(13, -20.0);
-    m.input_std.assign(13, 15.0);
+    ModelBundle m = untrained_model(c, 9);
     m.output_stats.mean.assign(54, 0.02);
-    m.output_stats.scale.assign(54, 0.5);
-    m.joints = named_joint_set("upper-body");
-    m.skeleton_bvh = genea2022_skeleton_bvh();
     const fs::path f = dir() / "model.safetensors";
     save_model(f, m);
     return f;

@@ -46,16 +46,11 @@ namespace {
 ModelBundle bundle(int hidden = 64, uint64_t seed = 5) {
   ModelConfig c;
   c.hidden = hidden;
-  ModelBundle m(c);
-  m.net.init(seed);
-  m.input_mean.assign(13, -20.0);
-  m.input_std.assign(13, 15.0);
+  ModelBundle m = untrained_model(c, seed);
   for (int i = 0; i < 54; ++i) {
-    m.output_stats.mean.push_back(0.05 * std::sin(i));
-    m.output_stats.scale.push_back(0.4 + 0.01 * i);
+    m.output_stats.mean[i] = 0.05 * std::sin(i);
+    m.output_stats.scale[i] = 0.4 + 0.01 * i;
   }
-  m.joints = named_joint_set("upper-body");
-  m.skeleton_bvh = genea2022_skeleton_bvh();
   return m;
 }
 

@@ -42,6 +42,11 @@ void put_weights(const Model<float>& net, SafeTensors& st);
 // misshapen and unexpected tensors.
 void take_weights(const SafeTensors& st, Model<float>& net);
 
+// An untrained network (PyTorch initialisation from `seed`) for the GENEA 2022 upper body with
+// fixed, plausible statistics (MFCC mean -20 / std 15, motion mean 0 / scale 0.5): for tests,
+// benchmarks, and trying the API before training a model.
+ModelBundle untrained_model(const ModelConfig& config, uint64_t seed);
+
 SafeTensors model_to_safetensors(const ModelBundle& m);
 ModelBundle model_from_safetensors(const SafeTensors& st);
 void save_model(const std::filesystem::path& path, const ModelBundle& m);  // atomic

@@ -44,15 +44,7 @@ double secs(Clock::time_point t0) { return std::chrono::duration<double>(Clock::
 ModelBundle random_model(int hidden) {
   ModelConfig c;
   c.hidden = hidden;
-  ModelBundle m(c);
-  m.net.init(1);
-  m.input_mean.assign(13, -20.0);
-  m.input_std.assign(13, 15.0);
-  m.output_stats.mean.assign(54, 0.0);
-  m.output_stats.scale.assign(54, 0.5);
-  m.joints = named_joint_set("upper-body");
-  m.skeleton_bvh = genea2022_skeleton_bvh();
-  return m;
+  return untrained_model(c, 1);
 }
 
 // Speech-like signal: harmonics of a wandering pitch under a syllable envelope, plus noise.
