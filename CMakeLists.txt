@@ -9,10 +9,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(TG_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(TG_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(TG_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(TG_BUILD_FUZZ "Build libFuzzer harnesses (needs clang)" OFF)
 option(TG_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 
+include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -26,21 +27,14 @@ add_compile_options(-Wall -Wextra)
 if(TG_NATIVE)
   add_compile_options(-march=native)
 endif()
+if(TG_BUILD_FUZZ)
+  # Every module is instrumented for the harnesses in fuzz/.
+  add_compile_options(-fsanitize=fuzzer-no-link,address)
+  add_link_options(-fsanitize=address)
+endif()
 
-# One library, one concept per file; new files are picked up on reconfigure.
-file(GLOB TG_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-add_library(transgesture STATIC ${TG_LIB_SOURCES})
-target_include_directories(transgesture PUBLIC ${CMAKE_SOURCE_DIR}/include)
-target_compile_definitions(transgesture PUBLIC EIGEN_USE_BLAS EIGEN_DONT_PARALLELIZE
-                           TG_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(transgesture PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-                      PkgConfig::OPENBLAS PkgConfig::SNDFILE PkgConfig::SOXR Threads::Threads)
-
-# The CLI: each subcommand registers itself from its own file in src/cli/.
-file(GLOB TG_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
-add_executable(transgesture_cli ${TG_CLI_SOURCES})
-set_target_properties(transgesture_cli PROPERTIES OUTPUT_NAME transgesture)
-target_link_libraries(transgesture_cli PRIVATE transgesture CLI11::CLI11)
+# The modules, in pipeline order (src/CMakeLists.txt lists what each depends on).
+add_subdirectory(src)
 
 if(TG_BUILD_TESTS)
   enable_testing()
@@ -52,3 +46,5 @@ endif()
 if(TG_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+include(cmake/install.cmake)

@@ -5,8 +5,8 @@
 #include <random>
 
 #include "transgesture/bvh.hpp"
-#include "transgesture/motion_features.hpp"
-#include "transgesture/savgol.hpp"
+#include "motion/motion_features.hpp"
+#include "motion/savgol.hpp"
 
 using namespace transgesture;
 
@@ -14,8 +14,8 @@ namespace {
 // GENEA 2022 hierarchy with random values, written as a BVH text, built once.
 const Motion& ten_minutes() {
   static const Motion m = [] {
-    Motion g = read_bvh(std::string(TG_SOURCE_DIR) + "/tests/data/genea2022.bvh");
-    const int n = g.skeleton.num_channels();
+    Motion g = read_bvh(std::string(TG_SOURCE_DIR) + "/src/motion/genea2022.bvh");
+    const int n = g.skeleton.NumChannels();
     g.num_frames = 18000;
     g.values.resize(static_cast<size_t>(g.num_frames) * n);
     std::mt19937 rng(1);

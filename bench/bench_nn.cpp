@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "transgesture/model.hpp"
-#include "transgesture/nn.hpp"
+#include "train/network.hpp"
+#include "nn/nn.hpp"
 
 using namespace transgesture;
 

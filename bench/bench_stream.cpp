@@ -6,9 +6,10 @@
 #include <cmath>
 #include <vector>
 
-#include "transgesture/genea.hpp"
-#include "transgesture/skeleton.hpp"
-#include "transgesture/stream.hpp"
+#include "motion/genea.hpp"
+#include "motion/skeleton.hpp"
+#include "transgesture/transgesture.hpp"
+#include "infer/impl.hpp"
 
 namespace {
 using namespace transgesture;
@@ -20,7 +21,7 @@ const Generator& generator(Precision p) {
     ModelBundle m = untrained_model(ModelConfig{}, 1);
     GeneratorOptions o;
     o.precision = p;
-    g = std::make_unique<Generator>(std::move(m), o);
+    g = std::make_unique<Generator>(detail::Access::make(std::move(m), o));
   }
   return *g;
 }
@@ -36,7 +37,7 @@ void BM_Step(benchmark::State& state) {
   for (int i = 0; i < n; ++i) streams.push_back(gen.CreateStream());
   for (auto& s : streams) ptrs.push_back(&s), s.AcceptWaveform(16000, audio.data(), audio.size());
   StepBatch ws(gen, n);
-  std::vector<double> frame(gen.num_channels());
+  std::vector<double> frame(gen.NumChannels());
   for (auto _ : state) {
     if (streams[0].PendingSteps() == 0) {
       state.PauseTiming();

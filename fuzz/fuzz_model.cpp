@@ -4,7 +4,7 @@
 #include <string_view>
 
 #include "transgesture/error.hpp"
-#include "transgesture/model_file.hpp"
+#include "model/model_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

@@ -7,7 +7,7 @@
 #include <string_view>
 
 #include "transgesture/error.hpp"
-#include "transgesture/safetensors.hpp"
+#include "model/safetensors.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace transgesture;

@@ -1,15 +1,31 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One test executable per concept: tests/test_<concept>.cpp -> test_<concept>.
-file(GLOB TG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${TG_TEST_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE transgesture GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
-    TG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    TG_CLI_PATH="$<TARGET_FILE:transgesture_cli>")
-  add_dependencies(${name} transgesture_cli)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+# Tests mirror the modules: tests/<module>/test_<concept>.cpp -> test_<concept>, linked with
+# that module's library (and the extra modules named here, for oracles and fixtures).
+set(TG_TEST_LINK_util tg_util)
+set(TG_TEST_LINK_audio tg_audio)
+set(TG_TEST_LINK_motion tg_motion)
+set(TG_TEST_LINK_model tg_model)
+set(TG_TEST_LINK_nn tg_nn)
+set(TG_TEST_LINK_train tg_train tg_infer)
+set(TG_TEST_LINK_data tg_data)
+set(TG_TEST_LINK_eval tg_eval tg_data)        # synthetic takes as fixtures
+set(TG_TEST_LINK_render tg_render tg_data)
+set(TG_TEST_LINK_infer tg_infer tg_train)   # the training network's step() is the oracle
+set(TG_TEST_LINK_cli tg_infer tg_train tg_eval)
+
+foreach(module util audio motion model nn train data eval render infer cli)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/test_*.cpp)
+  foreach(src ${sources})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE ${TG_TEST_LINK_${module}} GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE
+      TG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+      TG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      TG_CLI_PATH="$<TARGET_FILE:transgesture_cli>")
+    add_dependencies(${name} transgesture_cli)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${module})
+  endforeach()
 endforeach()

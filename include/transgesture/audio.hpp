@@ -12,7 +12,7 @@ namespace transgesture {
 struct Audio {
   int sample_rate = 0;
   std::vector<float> samples;  // mono, nominally in [-1, 1]
-  double duration() const { return sample_rate ? static_cast<double>(samples.size()) / sample_rate : 0.0; }
+  double Duration() const { return sample_rate ? static_cast<double>(samples.size()) / sample_rate : 0.0; }
 };
 
 // Reads an audio file. Throws Error naming the file when it is missing, empty, has zero
@@ -43,13 +43,13 @@ class Resampler {
   ~Resampler();
   Resampler(const Resampler&) = delete;
   Resampler& operator=(const Resampler&) = delete;
-  int from_rate() const { return from_; }
-  int to_rate() const { return to_; }
+  int FromRate() const { return from_; }
+  int ToRate() const { return to_; }
   // Appends the output produced so far for `n` more input samples to `out`.
-  void process(const float* in, size_t n, std::vector<float>& out);
-  // Flushes the filter's tail into `out`; no more input may follow until reset().
-  void finish(std::vector<float>& out);
-  void reset();
+  void Process(const float* in, size_t n, std::vector<float>& out);
+  // Flushes the filter's tail into `out`; no more input may follow until Reset().
+  void Finish(std::vector<float>& out);
+  void Reset();
 
  private:
   int from_, to_;

@@ -25,21 +25,21 @@ struct Joint {
 
 struct Skeleton {
   std::vector<Joint> joints;  // file order; parents come before children
-  int num_channels() const;
+  int NumChannels() const;
   // Index of the joint named exactly `name`, or -1.
-  int find(const std::string& name) const;
+  int Find(const std::string& name) const;
   // Index of the joint named exactly `name`; throws Error listing the nearest names.
-  int require(const std::string& name) const;
+  int Require(const std::string& name) const;
 };
 
 struct Motion {
   Skeleton skeleton;
   double frame_time = 1.0 / 30.0;  // seconds
   int num_frames = 0;
-  std::vector<double> values;      // [num_frames, skeleton.num_channels()], row major, degrees/units
-  double fps() const { return 1.0 / frame_time; }
-  double* frame(int f) { return values.data() + static_cast<size_t>(f) * skeleton.num_channels(); }
-  const double* frame(int f) const { return values.data() + static_cast<size_t>(f) * skeleton.num_channels(); }
+  std::vector<double> values;      // [num_frames, skeleton.NumChannels()], row major, degrees/units
+  double FrameRate() const { return 1.0 / frame_time; }
+  double* Frame(int f) { return values.data() + static_cast<size_t>(f) * skeleton.NumChannels(); }
+  const double* Frame(int f) const { return values.data() + static_cast<size_t>(f) * skeleton.NumChannels(); }
 };
 
 // Parses BVH text; `source` names the file in error messages ("file:line: what").

@@ -35,8 +35,6 @@
 #include <memory>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
-
 #include "transgesture/audio.hpp"
 
 namespace transgesture {
@@ -64,11 +62,6 @@ struct MfccConfig {
   int LookAhead() const { return n_fft - n_fft / 2; }
   bool operator==(const MfccConfig&) const = default;
 };
-
-// JSON with one key per field; from_json fills missing keys with defaults, rejects unknown
-// keys and wrong types with an Error naming the key, then calls Validate().
-void to_json(nlohmann::json& j, const MfccConfig& c);
-void from_json(const nlohmann::json& j, MfccConfig& c);
 
 // Streaming extractor (kaldi-native-fbank style). Frames are numbered globally from 0;
 // PopFrames drops the oldest so memory stays bounded on an endless stream.

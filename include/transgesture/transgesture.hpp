@@ -3,21 +3,186 @@
 //   #include "transgesture/transgesture.hpp"
 //   using namespace transgesture;
 //
-//   const Generator gen = Generator::Load("model.safetensors");  // share across threads
+//   const Generator gen = Generator::Load("model.safetensors");  // immutable, share across threads
 //   // Offline: a WAV file to a BVH file (the stream below, run to the end).
 //   generate_file(gen, "speech.wav", "gesture.bvh");
 //   // Live: feed audio in any chunk size, take BVH frames as they become ready.
 //   Stream s = gen.CreateStream();
-//   std::vector<double> frame(gen.num_channels());
-//   s.AcceptWaveform(16000, samples, n);   // float samples in [-1, 1]
+//   std::vector<double> frame(gen.NumChannels());
+//   s.AcceptWaveform(16000, samples, n);   // float samples in [-1, 1], any rate
 //   s.Decode();
 //   while (s.GetFrames(1, frame.data())) { /* one BVH motion frame */ }
-//   s.InputFinished(); s.Decode();          // then take the tail the same way
+//   s.InputFinished();
+//   s.Decode();                            // then take the tail the same way
 //
-// Latency: 12.5 ms (MFCC half window) + 200 ms (smoothing look-ahead, window 13); see stream.hpp.
+// Many sessions: `gen.Step(streams, batch)` advances every stream that has a feature frame
+// waiting by one frame, as one batched matrix product per layer (one stream = a batch of one).
+//
+// Pipeline per frame: MFCC (the model's settings, causal floor) -> standardise -> network
+// from yhat_-1 = 0 -> de-normalise -> Savitzky-Golay (window 13, order 3 by default) -> exp
+// maps -> Euler angles in each joint's channel order -> a full BVH frame on the model's
+// skeleton; every other channel comes from the template pose (root rotations zero).
+//
+// Latency = MFCC half window (12.5 ms at 16 kHz) + smoothing look-ahead ((window-1)/2 frames,
+// 200 ms at window 13 and 30 fps; 0 with smoothing off): LookaheadSeconds(). Frames 0 to
+// (window-1)/2 all wait for frame window-1, since the first fit needs a whole window.
+//
+// Steady-state streaming (AcceptWaveform, Decode/Step, GetFrames) allocates nothing once the
+// first window has passed and the consumer keeps up with GetFrames.
+//
+// Naming across the public headers: types and member functions CamelCase, free functions and
+// data members snake_case. Every failure is a transgesture::Error (error.hpp).
 #pragma once
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "transgesture/audio.hpp"
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
-#include "transgesture/generate.hpp"
-#include "transgesture/model_file.hpp"
-#include "transgesture/stream.hpp"
+#include "transgesture/version.hpp"
+
+namespace transgesture {
+
+// Weight storage of the inference kernels (accumulation is always fp32). int16 and int8 are
+// symmetric per-row scaled. Raw outputs vs fp32 (tested, random 256-wide model, 90 frames):
+// int16 < 1e-3 (the accurate 16-bit choice), fp16 < 3e-3, int8 < 5e-2.
+enum class Precision { fp32, fp16, int16, int8 };
+Precision parse_precision(const std::string& s);  // "fp32" | "fp16" | "int16" | "int8"
+std::string to_string(Precision p);
+
+struct GeneratorOptions {
+  Precision precision = Precision::fp32;
+  bool smoothing = true;     // Savitzky-Golay over the exp maps, as the GENEA baseline
+  int smoothing_window = 13;  // odd; look-ahead (window-1)/2 frames
+  int smoothing_order = 3;    // polynomial order, < window
+  void Validate() const;      // throws Error naming the bad field
+};
+
+namespace detail {
+struct GeneratorImpl;
+struct StreamBuffers;
+struct BatchBuffers;
+struct Access;  // the library's own way in (tests, training); not part of the API
+}  // namespace detail
+
+class Stream;
+class StepBatch;
+
+// The model, loaded once: immutable and safe to share between threads.
+class Generator {
+ public:
+  static Generator Load(const std::filesystem::path& model, const GeneratorOptions& options = {});
+  ~Generator();
+  Generator(const Generator&);
+  Generator(Generator&&) noexcept;
+
+  Stream CreateStream() const;
+  // Advances each stream with a feature frame waiting by one frame (batched, in chunks of
+  // batch.Capacity()), and flushes the smoothing tail of finished streams. Every stream must
+  // come from this generator. Returns the number of streams that made a network step.
+  int Step(std::span<Stream* const> streams, StepBatch& batch) const;
+
+  const GeneratorOptions& Options() const;
+  const Skeleton& GetSkeleton() const;               // the BVH hierarchy frames are written on
+  const std::vector<int>& PredictedJoints() const;   // joint indices into GetSkeleton(), output order
+  int NumChannels() const;                           // BVH values per frame
+  int OutputDim() const;                             // network outputs per frame (3 x joints)
+  double FrameRate() const;                          // frames per second
+  int SampleRate() const;                            // rate of the features (input is resampled)
+  // Samples past a frame's centre its features need, and frames of smoothing look-ahead; the
+  // algorithmic latency in seconds is LookaheadSeconds().
+  int FeatureLookahead() const;
+  int SmoothingLookahead() const;
+  double LookaheadSeconds() const;
+  size_t WeightBytes() const;  // packed weights read per step
+
+ private:
+  friend class Stream;
+  friend class StepBatch;
+  friend struct detail::Access;
+  explicit Generator(std::shared_ptr<const detail::GeneratorImpl> impl);
+  std::shared_ptr<const detail::GeneratorImpl> impl_;
+};
+
+// Scratch for stepping up to `capacity` streams at once (caller-owned, one per thread).
+// Step never allocates.
+class StepBatch {
+ public:
+  StepBatch(const Generator& gen, int capacity);
+  ~StepBatch();
+  StepBatch(StepBatch&&) noexcept;
+  int Capacity() const;
+
+ private:
+  friend class Generator;
+  std::unique_ptr<detail::BatchBuffers> buf_;
+};
+
+// One session: audio in, BVH frames out (features, GRU states, smoothing).
+class Stream {
+ public:
+  ~Stream();
+  Stream(Stream&&) noexcept;
+  Stream& operator=(Stream&&) noexcept;
+
+  // Any positive rate (resampled to the model's rate); the first call fixes it.
+  void AcceptWaveform(int sample_rate, const float* samples, size_t n);
+  void InputFinished();
+  // Runs the network (a batch of one) until no feature frame is waiting; flushes the tail
+  // after InputFinished.
+  void Decode();
+  void Reset();
+
+  // Frames produced so far (including those already taken) and the index of the next one
+  // GetFrames returns.
+  int64_t NumFramesReady() const;
+  int64_t NextFrame() const;
+  // True once InputFinished was called and every frame has been produced and taken.
+  bool Done() const;
+  // Takes up to max_frames frames: bvh [n, NumChannels()] (degrees / skeleton units), and
+  // optionally raw [n, OutputDim()] (network output, normalised, before smoothing) and
+  // expmaps [n, OutputDim()] (de-normalised, smoothed, radians). Returns n.
+  size_t GetFrames(size_t max_frames, double* bvh, float* raw = nullptr,
+                   double* expmaps = nullptr);
+  // Feature frames waiting for a network step.
+  int64_t PendingSteps() const;
+
+ private:
+  friend class Generator;
+  friend class StepBatch;
+  friend struct detail::Access;
+  explicit Stream(std::shared_ptr<const detail::GeneratorImpl> g);
+  std::shared_ptr<const detail::GeneratorImpl> gen_;
+  std::unique_ptr<detail::StreamBuffers> buf_;
+  std::unique_ptr<detail::BatchBuffers> solo_;  // batch of one for Decode()
+};
+
+// ---- Offline: the stream above fed a whole clip and run to the end, so these write exactly
+// the frames a live stream would produce.
+
+struct Generated {
+  Motion motion;           // full BVH at the model's frame rate on the model's skeleton
+  std::vector<float> raw;  // [frames, OutputDim()]: network output, normalised, unsmoothed
+};
+
+// `name` is used in error messages. Throws Error if the audio has no samples.
+Generated generate(const Generator& gen, const Audio& audio, const std::string& name = "audio");
+
+// Reads `wav`, writes `out_bvh` (and `raw_npy` unless empty), atomically. Returns frames.
+int generate_file(const Generator& gen, const std::filesystem::path& wav,
+                  const std::filesystem::path& out_bvh, const std::filesystem::path& raw_npy = {});
+
+// Every *.wav (case-insensitive) of `in_dir`, in name order, to out_dir/<stem>.bvh (and
+// <stem>.npy with raw), on `threads` workers (0: one per core) with progress on stderr. A
+// file that fails is reported and skipped; returns the number that failed (the first error
+// message in `first_error`).
+int generate_folder(const Generator& gen, const std::filesystem::path& in_dir,
+                    const std::filesystem::path& out_dir, bool raw, int threads,
+                    std::string* first_error = nullptr);
+
+}  // namespace transgesture

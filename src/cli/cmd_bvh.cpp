@@ -23,10 +23,10 @@ void run_info(const std::string& path) {
   std::printf("file: %s\n", path.c_str());
   std::printf("root: %s\n", m.skeleton.joints.front().name.c_str());
   std::printf("joints: %d (+%d end sites)\n", joints, ends);
-  std::printf("channels: %d\n", m.skeleton.num_channels());
+  std::printf("channels: %d\n", m.skeleton.NumChannels());
   for (const auto& [l, n] : layouts) std::printf("  %d joints with %s\n", n, l.c_str());
   std::printf("frames: %d\n", m.num_frames);
-  std::printf("fps: %.6g (frame time %.9g s)\n", m.fps(), m.frame_time);
+  std::printf("fps: %.6g (frame time %.9g s)\n", m.FrameRate(), m.frame_time);
   std::printf("duration: %.3f s\n", m.num_frames * m.frame_time);
 }
 

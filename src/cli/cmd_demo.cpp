@@ -17,7 +17,7 @@
 
 #include "registry.hpp"
 #include "transgesture/error.hpp"
-#include "transgesture/fileio.hpp"
+#include "util/fileio.hpp"
 
 extern char** environ;
 

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "registry.hpp"
-#include "transgesture/fileio.hpp"
-#include "transgesture/metrics.hpp"
+#include "util/fileio.hpp"
+#include "eval/metrics.hpp"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include "registry.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/mfcc.hpp"
-#include "transgesture/npy.hpp"
+#include "util/npy.hpp"
 
 namespace {
 struct Options {
@@ -36,7 +36,7 @@ transgesture::cli::Register reg([](CLI::App& app) {
     const size_t frames = mfcc.size() / static_cast<size_t>(cfg.n_mfcc);
     write_npy(opt->out, mfcc.data(), frames, static_cast<size_t>(cfg.n_mfcc));
     std::printf("%s: %zu frames x %d MFCC, duration %.3f s (%d Hz, %zu samples) -> %s\n", opt->in.c_str(), frames,
-                cfg.n_mfcc, audio.duration(), audio.sample_rate, audio.samples.size(), opt->out.c_str());
+                cfg.n_mfcc, audio.Duration(), audio.sample_rate, audio.samples.size(), opt->out.c_str());
   });
 });
 }  // namespace

@@ -8,9 +8,9 @@
 #include "registry.hpp"
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
-#include "transgesture/fileio.hpp"
-#include "transgesture/motion_features.hpp"
-#include "transgesture/npy.hpp"
+#include "util/fileio.hpp"
+#include "motion/motion_features.hpp"
+#include "util/npy.hpp"
 
 namespace {
 

@@ -8,7 +8,7 @@
 
 #include "registry.hpp"
 #include "transgesture/error.hpp"
-#include "transgesture/generate.hpp"
+#include "transgesture/transgesture.hpp"
 
 namespace {
 struct Options {
@@ -39,8 +39,8 @@ transgesture::cli::Register reg([](CLI::App& app) {
     GeneratorOptions go;
     go.precision = parse_precision(opt->precision);
     go.smoothing = !opt->no_smoothing;
-    go.savgol.window = opt->window;
-    go.savgol.order = opt->order;
+    go.smoothing_window = opt->window;
+    go.smoothing_order = opt->order;
     const Generator gen = Generator::Load(opt->model, go);
     if (fs::is_directory(opt->audio)) {
       const int threads = opt->threads ? opt->threads : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -50,7 +50,7 @@ transgesture::cli::Register reg([](CLI::App& app) {
       return;
     }
     const int frames = generate_file(gen, opt->audio, opt->out, opt->raw_out);
-    std::printf("%s: %d frames at %g fps -> %s\n", opt->audio.c_str(), frames, gen.fps(), opt->out.c_str());
+    std::printf("%s: %d frames at %g fps -> %s\n", opt->audio.c_str(), frames, gen.FrameRate(), opt->out.c_str());
   });
 });
 }  // namespace

@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "registry.hpp"
-#include "transgesture/dataset.hpp"
+#include "data/dataset.hpp"
 
 namespace {
 transgesture::cli::Register reg([](CLI::App& app) {

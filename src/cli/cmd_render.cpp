@@ -5,7 +5,7 @@
 #include <string>
 
 #include "registry.hpp"
-#include "transgesture/render.hpp"
+#include "render/render.hpp"
 
 namespace {
 

@@ -13,7 +13,8 @@
 
 #include "registry.hpp"
 #include "transgesture/error.hpp"
-#include "transgesture/stream.hpp"
+#include "motion/skeleton.hpp"
+#include "transgesture/transgesture.hpp"
 
 namespace {
 using namespace transgesture;
@@ -30,16 +31,16 @@ void print_frame(const Generator& gen, const std::string& format, int64_t k, con
   char num[64];
   line.clear();
   if (format == "bvh-frames") {
-    for (int c = 0; c < gen.num_channels(); ++c) {
+    for (int c = 0; c < gen.NumChannels(); ++c) {
       std::snprintf(num, sizeof num, c ? " %.6f" : "%.6f", v[c]);
       line += num;
     }
   } else {
-    std::snprintf(num, sizeof num, "{\"frame\": %lld, \"time\": %.6f, \"rotations\": {", (long long)k, k / gen.fps());
+    std::snprintf(num, sizeof num, "{\"frame\": %lld, \"time\": %.6f, \"rotations\": {", (long long)k, k / gen.FrameRate());
     line += num;
-    const auto& joints = gen.joint_indices();
+    const auto& joints = gen.PredictedJoints();
     for (size_t j = 0; j < joints.size(); ++j) {
-      const Joint& jt = gen.skeleton().joints[joints[j]];
+      const Joint& jt = gen.GetSkeleton().joints[joints[j]];
       const ChannelLayout l = channel_layout(jt);
       line += (j ? ", \"" : "\"") + jt.name + "\": [";
       for (int i = 0; i < 3; ++i) {
@@ -65,13 +66,13 @@ void run(const Options& o) {
   GeneratorOptions go;
   go.precision = parse_precision(o.precision);
   go.smoothing = !o.no_smoothing;
-  go.savgol.window = o.window;
-  go.savgol.order = o.order;
+  go.smoothing_window = o.window;
+  go.smoothing_order = o.order;
   const Generator gen = Generator::Load(o.model, go);
   Stream s = gen.CreateStream();
   std::vector<unsigned char> bytes(4096 + 1);
   std::vector<float> samples(bytes.size() / 2);
-  std::vector<double> frame(gen.num_channels());
+  std::vector<double> frame(gen.NumChannels());
   std::vector<double> step_us, delay_ms;  // per Decode call with output; read -> written
   std::string line;
   size_t carry = 0;
@@ -119,9 +120,9 @@ void run(const Options& o) {
                "%.1f ms + smoothing look-ahead %.1f ms%s); compute per frame median %.1f us; read-to-write delay "
                "median %.2f ms, p99 %.2f ms\n",
                (long long)s.NextFrame(), double(total_samples) / o.rate, o.rate, 1e3 * gen.LookaheadSeconds(),
-               1e3 * gen.model().mfcc.LookAhead() / gen.model().mfcc.sample_rate,
-               1e3 * gen.SmoothingLookahead() / gen.fps(),
-               o.rate == gen.model().mfcc.sample_rate ? "" : ", plus the resampler's delay", percentile(step_us, 0.5), percentile(delay_ms, 0.5),
+               1e3 * gen.FeatureLookahead() / gen.SampleRate(),
+               1e3 * gen.SmoothingLookahead() / gen.FrameRate(),
+               o.rate == gen.SampleRate() ? "" : ", plus the resampler's delay", percentile(step_us, 0.5), percentile(delay_ms, 0.5),
                percentile(delay_ms, 0.99));
 }
 

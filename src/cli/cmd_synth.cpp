@@ -4,7 +4,7 @@
 #include <string>
 
 #include "registry.hpp"
-#include "transgesture/synth.hpp"
+#include "data/synth.hpp"
 
 namespace {
 transgesture::cli::Register reg([](CLI::App& app) {

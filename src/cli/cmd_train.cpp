@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "registry.hpp"
-#include "transgesture/train.hpp"
+#include "train/train.hpp"
 
 namespace {
 transgesture::cli::Register reg([](CLI::App& app) {

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Writes the MFCC golden files in tests/data/mfcc/ with torchaudio 0.13 (Debian's
+"""Writes the MFCC golden files in tests/fixtures/mfcc/ with torchaudio 0.13 (Debian's
 python3-torchaudio). Run with /usr/bin/python3 from the repo root:
 
     /usr/bin/python3 tests/reference/make_mfcc_golden.py
@@ -7,7 +7,7 @@ python3-torchaudio). Run with /usr/bin/python3 from the repo root:
 Inputs are 16-bit mono 16 kHz WAVs, so torchaudio and our C++ reader see exactly the same
 samples (int16 / 32768). The speech clip was made once with
     espeak-ng -w speech22k.wav "The quick brown fox jumps over the lazy dog."
-    sox speech22k.wav -r 16000 -b 16 -c 1 tests/data/mfcc/speech_16k.wav
+    sox speech22k.wav -r 16000 -b 16 -c 1 tests/fixtures/mfcc/speech_16k.wav
 and is committed; it is only regenerated when missing. The other inputs are synthesised here
 with a fixed seed.
 
@@ -27,7 +27,7 @@ import torchaudio
 
 HOP = 533
 SR = 16000
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "mfcc")
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fixtures", "mfcc")
 
 
 def make_speech(path):

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Golden files for tests/test_model_parity.cpp: the TransGesture network built from stock
-PyTorch modules (torch 1.13, float64), tiny sizes, fixed weights. Writes into tests/data/model/:
+PyTorch modules (torch 1.13, float64), tiny sizes, fixed weights. Writes into tests/fixtures/model/:
   names.txt            one line per parameter: name and shape (state_dict order)
   params.npy           all parameters flattened in that order
   x.npy [B*T, IN], y.npy [B*T, D]      inputs (already standardised) and targets, batch-major
@@ -18,7 +18,7 @@ from torch import nn
 torch.set_default_dtype(torch.float64)
 IN, H, D, L, B, T = 13, 8, 6, 2, 3, 7
 LAMBDA_VEL, LAMBDA_MEAN, LAMBDA_VAR = 1.0, 2.0, 5.0
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "model")
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fixtures", "model")
 
 
 class Net(nn.Module):

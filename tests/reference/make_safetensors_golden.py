@@ -3,7 +3,7 @@
 package), then reads them back with an independent minimal reader into torch tensors.
 
 Outputs (committed):
-  tests/data/safetensors/golden.safetensors   every dtype we support, metadata with escapes
+  tests/fixtures/safetensors/golden.safetensors   every dtype we support, metadata with escapes
   fuzz/seeds/safetensors/small.safetensors    one F32 tensor, no metadata
   fuzz/seeds/safetensors/meta_only.safetensors  metadata, one empty tensor
   fuzz/seeds/safetensors/all_dtypes.safetensors  a copy of the golden file
@@ -112,7 +112,7 @@ def check_golden(path):
 
 
 def main():
-    golden = ROOT / "tests/data/safetensors/golden.safetensors"
+    golden = ROOT / "tests/fixtures/safetensors/golden.safetensors"
     write(golden, tensors(), METADATA)
     check_golden(golden)
     seeds = ROOT / "fuzz/seeds/safetensors"

@@ -2,13 +2,13 @@
 """Golden files for tests/test_savgol.cpp: scipy.signal.savgol_filter(x, w, p, axis=0,
 mode='interp') on a fixed random signal. Run with /usr/bin/python3 (scipy 1.10):
     /usr/bin/python3 tests/reference/make_savgol_golden.py
-Writes tests/data/savgol/input.npy ([40, 3] float64) and out_w<W>_p<P>.npy per case, plus
+Writes tests/fixtures/savgol/input.npy ([40, 3] float64) and out_w<W>_p<P>.npy per case, plus
 input13.npy / out13_w13_p3.npy (input exactly one window long)."""
 import os
 import numpy as np
 from scipy.signal import savgol_filter
 
-out_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "savgol")
+out_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fixtures", "savgol")
 os.makedirs(out_dir, exist_ok=True)
 rng = np.random.default_rng(2022)
 t = np.arange(40)[:, None]

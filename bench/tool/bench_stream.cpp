@@ -1,0 +1,223 @@
+// `transgesture-bench stream [--json] [--quant fp32|fp16|int16|int8]`: per-frame compute of one
+// stream (network + smoothing + Euler, MFCC separately), generate on a 60 s clip end to end
+// (read WAV, write BVH) and the number of concurrent real-time streams with batched steps on
+// `--threads` threads. Compare with tests/reference/bench_torch_stream.py.
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "registry.hpp"
+#include "nn/nn.hpp"
+#include "transgesture/transgesture.hpp"
+#include "infer/impl.hpp"
+#include "motion/genea.hpp"
+#include "motion/skeleton.hpp"
+
+namespace {
+
+using namespace transgesture;
+using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
+
+struct Options {
+  bool json = false;
+  std::string quant = "fp32";
+  int hidden = 256, threads = 2, frames = 1000, max_streams = 4000;
+  bool skip_streams = false;
+};
+
+double thread_cpu_us() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e6 * double(ts.tv_sec) + 1e-3 * double(ts.tv_nsec);
+}
+
+double secs(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+ModelBundle random_model(int hidden) {
+  ModelConfig c;
+  c.hidden = hidden;
+  return untrained_model(c, 1);
+}
+
+// Speech-like signal: harmonics of a wandering pitch under a syllable envelope, plus noise.
+Audio speech(double seconds) {
+  Audio a;
+  a.sample_rate = 16000;
+  std::mt19937 rng(1);
+  std::normal_distribution<float> nd(0.f, 0.01f);
+  double phase = 0;
+  for (size_t i = 0; i < size_t(seconds * 16000); ++i) {
+    const double t = i / 16000.0, f0 = 130 + 30 * std::sin(2 * M_PI * 0.3 * t);
+    phase += 2 * M_PI * f0 / 16000;
+    double v = 0;
+    for (int h = 1; h <= 6; ++h) v += std::sin(h * phase) / h;
+    a.samples.push_back(float(0.25 * std::max(0.0, std::sin(2 * M_PI * 2.5 * t)) * v) + nd(rng));
+  }
+  return a;
+}
+
+double pct(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, size_t(p * v.size()))];
+}
+
+// The fp32 floor: plain OpenBLAS products (m = 1) over matrices of the model's shapes.
+double blas_floor_us(int hidden, int frames) {
+  nn::set_blas_threads(1);
+  const int H = hidden;
+  std::vector<std::pair<int, int>> shapes{{H, 13}, {H, 54}, {54, H}, {H, H}, {H, H}};
+  for (int k = 0; k < 8; ++k) shapes.push_back({3 * H, H});
+  std::vector<std::vector<float>> w;
+  for (auto [o, i] : shapes) w.emplace_back(size_t(o) * i, 0.01f);
+  std::vector<float> x(3 * H, 0.5f), y(3 * H);
+  std::vector<double> us;
+  for (int f = 0; f < frames; ++f) {
+    const auto t0 = Clock::now();
+    for (size_t k = 0; k < shapes.size(); ++k)
+      nn::gemm<float>(false, true, 1, shapes[k].first, shapes[k].second, 1.f, x.data(), shapes[k].second,
+                      w[k].data(), shapes[k].second, 0.f, y.data(), shapes[k].first);
+    us.push_back(1e6 * secs(t0));
+  }
+  std::sort(us.begin(), us.end());
+  return us[us.size() / 2];
+}
+
+void per_frame(const Options& o, const Generator& gen, const Audio& a) {
+  Stream s = gen.CreateStream();
+  const size_t n = std::min(a.samples.size(), size_t((o.frames + 20) / 30.0 * 16000));
+  auto t0 = Clock::now();
+  s.AcceptWaveform(16000, a.samples.data(), n);
+  const double mfcc_us = 1e6 * secs(t0) / double(s.PendingSteps());
+  StepBatch ws(gen, 1);
+  Stream* p = &s;
+  std::vector<double> us, cpu, frame(gen.NumChannels());
+  for (int k = 0; k < 20; ++k) gen.Step({&p, 1}, ws);  // warm-up
+  while (s.GetFrames(1, frame.data())) {
+  }
+  while (s.PendingSteps() > 0 && int(us.size()) < o.frames) {
+    t0 = Clock::now();
+    const double c0 = thread_cpu_us();
+    gen.Step({&p, 1}, ws);
+    cpu.push_back(thread_cpu_us() - c0);
+    us.push_back(1e6 * secs(t0));
+    while (s.GetFrames(1, frame.data())) {
+    }
+  }
+  const double floor = blas_floor_us(o.hidden, 300);
+  if (o.json) {
+    std::printf("{\"bench\": \"blas_floor\", \"us_per_frame_median\": %.2f}\n", floor);
+    std::printf("{\"bench\": \"stream\", \"quant\": \"%s\", \"us_per_frame_median\": %.2f, \"us_per_frame_p99\": %.2f, "
+                "\"cpu_us_per_frame_median\": %.2f, \"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
+                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), mfcc_us, gen.WeightBytes());
+  } else {
+    std::printf("blas_floor: %.1f us/frame (plain OpenBLAS fp32 products over the same weights)\n", floor);
+    std::printf("stream (%s): %.1f us/frame median, %.1f p99 (network + smoothing + Euler, one stream); "
+                "thread CPU time %.1f us/frame median; MFCC %.1f us/frame; weights %.2f MB\n",
+                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), mfcc_us, gen.WeightBytes() / 1e6);
+  }
+  std::fflush(stdout);
+}
+
+void generate_60s(const Options& o, const Generator& gen, const Audio& a) {
+  const fs::path d = fs::temp_directory_path() / ("tg_bench_stream_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  write_wav(d / "in.wav", a);
+  generate_file(gen, d / "in.wav", d / "out.bvh");  // warm the page cache
+  const auto t0 = Clock::now();
+  const int frames = generate_file(gen, d / "in.wav", d / "out.bvh");
+  const double s = secs(t0);
+  fs::remove_all(d);
+  if (o.json)
+    std::printf("{\"bench\": \"generate_60s\", \"quant\": \"%s\", \"seconds\": %.4f, \"frames\": %d}\n", o.quant.c_str(), s, frames);
+  else
+    std::printf("generate_60s (%s): %.3f s for %d frames (read WAV, MFCC, network, smoothing, write BVH); real-time factor %.4f\n",
+                o.quant.c_str(), s, frames, s / 60.0);
+  std::fflush(stdout);
+}
+
+// Seconds of wall time to run `ticks` frames of audio through n streams on o.threads threads.
+double run_streams(const Options& o, const Generator& gen, const Audio& a, int n, int ticks) {
+  const int T = std::min(o.threads, n);
+  std::vector<std::thread> pool;
+  const auto t0 = Clock::now();
+  double wall = 0;
+  std::vector<double> walls(T, 0);
+  for (int t = 0; t < T; ++t) {
+    pool.emplace_back([&, t] {
+      const int mine = n / T + (t < n % T);
+      std::vector<Stream> ss;
+      for (int i = 0; i < mine; ++i) ss.push_back(gen.CreateStream());
+      std::vector<Stream*> ptrs;
+      for (auto& s : ss) ptrs.push_back(&s);
+      StepBatch ws(gen, std::max(1, mine));
+      std::vector<double> frame(gen.NumChannels());
+      const size_t hop = 16000 / 30;
+      auto tick = [&](int k) {
+        const size_t off = (size_t(k) * hop) % (a.samples.size() - hop);
+        for (auto& s : ss) s.AcceptWaveform(16000, a.samples.data() + off, hop);
+        gen.Step(ptrs, ws);
+        for (auto& s : ss)
+          while (s.GetFrames(1, frame.data())) {
+          }
+      };
+      for (int k = 0; k < 15; ++k) tick(k);  // warm-up: past the first smoothing window
+      const auto s0 = Clock::now();
+      for (int k = 15; k < 15 + ticks; ++k) tick(k);
+      walls[t] = secs(s0);
+    });
+  }
+  for (auto& p : pool) p.join();
+  (void)t0;
+  for (double w : walls) wall = std::max(wall, w);
+  return wall;
+}
+
+void max_streams(const Options& o, const Generator& gen, const Audio& a) {
+  const int ticks = 30;  // one second of audio
+  auto realtime = [&](int n) { return run_streams(o, gen, a, n, ticks) <= ticks / 30.0; };
+  int lo = 0, hi = 16;
+  while (hi <= o.max_streams && realtime(hi)) lo = hi, hi *= 2;
+  hi = std::min(hi, o.max_streams + 1);
+  while (hi - lo > std::max(4, lo / 50)) {
+    const int mid = (lo + hi) / 2;
+    (realtime(mid) ? lo : hi) = mid;
+  }
+  if (o.json)
+    std::printf("{\"bench\": \"streams\", \"quant\": \"%s\", \"max_realtime\": %d, \"threads\": %d}\n", o.quant.c_str(), lo, o.threads);
+  else
+    std::printf("streams (%s): %d concurrent real-time streams on %d threads (batched steps, MFCC included)\n",
+                o.quant.c_str(), lo, o.threads);
+  std::fflush(stdout);
+}
+
+transgesture::bench::Register reg([](CLI::App& app) {
+  auto* c = app.add_subcommand("stream", "Streaming: per-frame compute, generate 60 s, concurrent real-time streams");
+  auto o = std::make_shared<Options>();
+  c->add_flag("--json", o->json, "One JSON line per figure");
+  c->add_option("--quant", o->quant, "Weight storage: fp32 | fp16 | int16 | int8");
+  c->add_option("--hidden", o->hidden, "Hidden size of the random model");
+  c->add_option("--threads", o->threads, "Threads for the concurrent-streams figure");
+  c->add_option("--frames", o->frames, "Frames timed for the per-frame figure");
+  c->add_option("--max-streams", o->max_streams, "Upper bound of the stream search");
+  c->add_flag("--skip-streams", o->skip_streams, "Skip the concurrent-streams search");
+  c->callback([o] {
+    GeneratorOptions go;
+    go.precision = parse_precision(o->quant);
+    const Generator gen = detail::Access::make(random_model(o->hidden), go);
+    const Audio a = speech(60.0);
+    per_frame(*o, gen, a);
+    generate_60s(*o, gen, a);
+    if (!o->skip_streams) max_streams(*o, gen, a);
+  });
+});
+
+}  // namespace

@@ -1,0 +1,130 @@
+// Synthetic corpus: takes from independent seeded streams, written in the GENEA 2022 layout.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "transgesture/error.hpp"
+#include "util/fileio.hpp"
+#include "util/progress.hpp"
+#include "data/synth.hpp"
+
+namespace transgesture {
+
+void SynthConfig::Validate() const {
+  auto bad = [](const char* field, const std::string& what) { fail(std::string("SynthConfig.") + field, what); };
+  if (trn_takes < 0 || trn_takes > 999) bad("trn_takes", "must be in [0, 999]");
+  if (val_takes < 0 || val_takes > 999) bad("val_takes", "must be in [0, 999]");
+  if (tst_takes < 0 || tst_takes > 999) bad("tst_takes", "must be in [0, 999]");
+  if (trn_takes + val_takes + tst_takes == 0) bad("trn_takes", "no takes requested");
+  if (!(take_minutes >= 0.05 && take_minutes <= 20)) bad("take_minutes", "must be in [0.05, 20]");
+  if (num_speakers < 1 || num_speakers > 64) bad("num_speakers", "must be in [1, 64]");
+  if (sample_rate < 16000 || sample_rate > 192000) bad("sample_rate", "must be in [16000, 192000]");
+  if (!(fps >= 10 && fps <= 240)) bad("fps", "must be in [10, 240]");
+  if (threads < 0 || threads > 256) bad("threads", "must be in [0, 256]");
+}
+
+uint64_t synth_take_seed(uint64_t corpus_seed, const std::string& split, int index) {
+  uint64_t h = corpus_seed;
+  for (char c : split) h = mix_seed(h, static_cast<unsigned char>(c));
+  return mix_seed(h, static_cast<uint64_t>(index));
+}
+
+std::string synth_take_name(const std::string& split, int index) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_2022_v1_%03d", index);
+  return split + buf;
+}
+
+SynthTake synth_take(const SynthConfig& config, int index, uint64_t seed) {
+  config.Validate();
+  if (index < 0) fail("synth_take", "negative take index");
+  SynthTake take;
+  take.speaker = make_speaker(index % config.num_speakers, config.seed);
+  // Whole frames, and audio exactly as long as the motion.
+  const int frames = static_cast<int>(std::floor(config.take_minutes * 60 * config.fps));
+  SynthRng script_rng(mix_seed(seed, 1)), audio_rng(mix_seed(seed, 2)), motion_rng(mix_seed(seed, 3));
+  take.script = plan_speech(take.speaker, frames / config.fps, script_rng);
+  take.audio = render_speech(take.script, take.speaker, config.sample_rate, audio_rng);
+  take.motion = synth_gesture(take.script, take.speaker, frames, config.fps, motion_rng);
+  return take;
+}
+
+namespace {
+
+struct Job {
+  std::string split;
+  int index;
+};
+
+std::string metadata_row(const std::string& name, const SynthTake& t) {
+  std::ostringstream os;
+  os << name << ',' << t.speaker.id << ',' << (t.speaker.right_handed ? "right" : "left") << ','
+     << std::lround(t.speaker.f0_hz) << ',' << t.audio.Duration() << ',' << t.script.utterances.size()
+     << ',' << t.script.syllables.size() << '\n';
+  return os.str();
+}
+
+void write_metadata(const std::filesystem::path& dir, const std::vector<Job>& jobs,
+                    const std::vector<std::string>& rows, const std::string& split) {
+  std::string csv = "prefix,speaker_id,dominant_hand,f0_hz,duration_s,utterances,syllables\n";
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (jobs[i].split == split) csv += rows[i];
+  write_file_atomic(dir / (split + "_metadata.csv"), csv);
+}
+
+}  // namespace
+
+void write_synth_corpus(const std::filesystem::path& dir, const SynthConfig& config, bool show_progress) {
+  config.Validate();
+  namespace fs = std::filesystem;
+  std::vector<Job> jobs;
+  for (auto [split, n] : {std::pair<const char*, int>{"trn", config.trn_takes}, {"val", config.val_takes},
+                          {"tst", config.tst_takes}}) {
+    std::error_code ec;
+    for (const char* sub : {"wav", "bvh", "tsv"}) {
+      if (std::string(split) == "tst" && std::string(sub) == "bvh") continue;  // GENEA tst has no motion
+      fs::create_directories(dir / split / sub, ec);
+      if (ec) fail((dir / split / sub).string(), "cannot create directory: " + ec.message());
+    }
+    for (int i = 0; i < n; ++i) jobs.push_back({split, i});
+  }
+  std::vector<std::string> rows(jobs.size());
+  Progress progress("synth", jobs.size(), "takes");
+  progress.quiet = !show_progress;
+  std::atomic<size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mu;
+  auto work = [&] {
+    for (size_t j; (j = next++) < jobs.size();) {
+      try {
+        const Job& job = jobs[j];
+        const std::string name = synth_take_name(job.split, job.index);
+        SynthTake take = synth_take(config, job.index, synth_take_seed(config.seed, job.split, job.index));
+        write_wav(dir / job.split / "wav" / (name + ".wav"), take.audio);
+        if (job.split != "tst") write_bvh(dir / job.split / "bvh" / (name + ".bvh"), take.motion);
+        rows[j] = metadata_row(name, take);
+        progress.advance();
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mu);
+        if (!error) error = std::current_exception();
+        next = jobs.size();
+      }
+    }
+  };
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const size_t n_threads = std::min<size_t>(jobs.size(), config.threads ? config.threads : hw);
+  std::vector<std::thread> pool;
+  for (size_t i = 1; i < n_threads; ++i) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  progress.finish();
+  for (const char* split : {"trn", "val", "tst"}) write_metadata(dir, jobs, rows, split);
+}
+
+}  // namespace transgesture

@@ -1,0 +1,111 @@
+// Internals of the inference library: the packed network (kernels.cpp), the per-session and
+// per-batch buffers (stream.cpp), and Access, the library's own way to a Generator's model.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "transgesture/mfcc.hpp"
+#include "model/model_file.hpp"
+#include "motion/savgol.hpp"
+#include "motion/skeleton.hpp"
+#include "transgesture/transgesture.hpp"
+
+namespace transgesture::detail {
+
+// y[b, r] = dot(W[r], x[b]) + bias[r]; W rows padded with zeros to `stride` (a multiple of 8)
+// and stored as fp32, fp16 or int8 with a per-row scale. Row r of stream b is computed the
+// same way whatever the batch, so batched and solo steps agree bitwise.
+struct PackedLinear {
+  int in = 0, out = 0, stride = 0;
+  Precision precision = Precision::fp32;
+  std::vector<float> w32, scale, bias;
+  std::vector<uint16_t> w16;
+  std::vector<int16_t> wi16;
+  std::vector<int8_t> w8;
+  PackedLinear() = default;
+  PackedLinear(const float* w, const float* b, int out, int in, Precision p);
+  // x [B, stride] (row stride ldx), y [B, out] (row stride ldy); scratch >= 4 * stride floats.
+  void apply(int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const;
+  size_t bytes() const;
+};
+
+struct PackedNet {
+  int in = 0, in_stride = 0, h = 0, layers = 0;
+  PackedLinear fc_in, fc_out;
+  std::vector<PackedLinear> wih, whh;
+  std::vector<float> ln_in_g, ln_in_b, ln_gru_g, ln_gru_b, ln_out_g, ln_out_b;
+};
+
+struct PackedModel {
+  PackedNet enc, pre;
+  PackedLinear joint;
+  int h = 0, d = 0;
+  size_t bytes() const;
+};
+
+PackedModel pack_model(const ModelBundle& m, Precision p);
+
+// Scratch of one batched step on up to `cap` streams.
+struct BatchBuffers {
+  BatchBuffers(const PackedModel& m, int cap);
+  int cap;
+  std::vector<Stream*> active;
+  // Per net: input [cap, in_stride]; GRU states [layers][cap, H]; e [cap, H].
+  std::vector<float> x_enc, x_pre, a, u, gi, gh, e_enc, e_pre, out, scratch;
+  std::vector<std::vector<float>> h_enc, h_pre;
+};
+
+// One batched step: reads x_enc/x_pre and h_enc/h_pre, writes them and out [B, D].
+void packed_step(const PackedModel& m, BatchBuffers& b, int batch);
+
+struct GeneratorImpl {
+  ModelBundle bundle;
+  GeneratorOptions options;
+  SavgolConfig savgol;
+  PackedModel packed;
+  Motion skeleton;                  // skeleton + template frame (root rotations zeroed)
+  std::vector<double> template_values;
+  std::vector<int> joints;
+  std::vector<ChannelLayout> layouts;
+  std::vector<float> in_mean, in_inv_std;
+  int channels = 0, d = 0, in = 0;
+};
+
+// Output queue entry storage: parallel rings of bvh / raw / expmap rows.
+struct FrameQueue {
+  std::vector<double> bvh, expm;
+  std::vector<float> raw;
+  size_t cap = 0, head = 0, size = 0;
+  int c = 0, d = 0;
+  void init(int channels, int dims, size_t capacity);
+  void grow();
+  void clear() { head = size = 0; }
+};
+
+struct StreamBuffers {
+  explicit StreamBuffers(const GeneratorImpl& g);
+  MfccExtractor mfcc;
+  SavgolStream savgol;
+  int64_t next_input = 0;   // next MFCC frame to step
+  int64_t emitted = 0;      // frames produced (queued or taken)
+  int64_t taken = 0;
+  bool flushed = false;
+  std::vector<float> h_enc, h_pre, y_prev;  // [layers*H] each, [D]
+  std::vector<float> raw_ring;              // [ring, D], frame t at slot t % ring
+  int ring = 0;
+  std::vector<double> den, smooth, last_bvh;
+  FrameQueue queue;
+};
+
+// For tests, benchmarks and the trainer: a Generator from a model in memory, and read access
+// to what it was built from.
+struct Access {
+  static Generator make(ModelBundle bundle, const GeneratorOptions& options = {});
+  static const GeneratorImpl& impl(const Generator& g) { return *g.impl_; }
+  static const ModelBundle& model(const Generator& g) { return g.impl_->bundle; }
+  // Generator::Step and Stream::Decode: one batched network step per chunk of streams.
+  static int step(const GeneratorImpl& g, std::span<Stream* const> streams, BatchBuffers& b);
+};
+
+}  // namespace transgesture::detail

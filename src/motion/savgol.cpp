@@ -1,0 +1,126 @@
+// Savitzky-Golay filter via the hat matrix H = Q·Qᵀ of the window's Vandermonde matrix
+// (thin QR, abscissae scaled to [-1, 1] for conditioning; H does not depend on the scaling).
+// Offline and streaming paths share apply_row(), so they produce identical bits.
+#include "motion/savgol.hpp"
+
+#include <Eigen/QR>
+#include <string>
+
+#include "transgesture/error.hpp"
+
+namespace transgesture {
+
+namespace {
+
+// out = sum_i H(row, i) * frames[i], summed in window order.
+void apply_row(const Eigen::MatrixXd& hat, int row, const double* const* frames, int dims, double* out) {
+  for (int d = 0; d < dims; ++d) out[d] = 0.0;
+  for (Eigen::Index i = 0; i < hat.cols(); ++i) {
+    const double c = hat(row, i);
+    const double* f = frames[i];
+    for (int d = 0; d < dims; ++d) out[d] += c * f[d];
+  }
+}
+
+SavgolConfig shrink_for(const SavgolConfig& c, long frames) {
+  if (frames >= c.window) return c;
+  SavgolConfig s;
+  s.window = static_cast<int>(frames % 2 ? frames : frames - 1);
+  s.order = std::min(c.order, s.window - 1);
+  return s;
+}
+
+// Filters `n` frames given by pointers (n >= config.window).
+void filter_frames(const SavgolConfig& cfg, const Eigen::MatrixXd& hat, const double* const* frames, long n,
+                   int dims, double* out) {
+  const int w = cfg.window, m = w / 2;
+  for (int t = 0; t < m; ++t) apply_row(hat, t, frames, dims, out + static_cast<size_t>(t) * dims);
+  for (long t = m; t < n - m; ++t) apply_row(hat, m, frames + (t - m), dims, out + static_cast<size_t>(t) * dims);
+  for (long t = std::max<long>(n - m, m); t < n; ++t)
+    apply_row(hat, static_cast<int>(t - (n - w)), frames + (n - w), dims, out + static_cast<size_t>(t) * dims);
+}
+
+}  // namespace
+
+void SavgolConfig::Validate() const {
+  if (window < 1 || window % 2 == 0 || window > 100001)
+    throw Error("savgol: 'window' must be odd and in 1..100001, got " + std::to_string(window));
+  if (order < 0 || order >= window)
+    throw Error("savgol: 'order' must be in 0..window-1 (" + std::to_string(window - 1) + "), got " +
+                std::to_string(order));
+}
+
+Eigen::MatrixXd savgol_hat_matrix(int window, int order) {
+  SavgolConfig{window, order}.Validate();
+  const int m = window / 2;
+  Eigen::MatrixXd a(window, order + 1);
+  for (int i = 0; i < window; ++i) {
+    const double x = m > 0 ? static_cast<double>(i - m) / m : 0.0;
+    double p = 1;
+    for (int k = 0; k <= order; ++k, p *= x) a(i, k) = p;
+  }
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
+  const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(window, order + 1);
+  return q * q.transpose();
+}
+
+FrameMatrix savgol_filter(const FrameMatrix& x, const SavgolConfig& config) {
+  config.Validate();
+  const long n = x.rows();
+  const int dims = static_cast<int>(x.cols());
+  FrameMatrix y(n, dims);
+  if (n == 0) return y;
+  const SavgolConfig cfg = shrink_for(config, n);
+  const Eigen::MatrixXd hat = savgol_hat_matrix(cfg.window, cfg.order);
+  std::vector<const double*> frames(n);
+  for (long t = 0; t < n; ++t) frames[t] = x.data() + static_cast<size_t>(t) * dims;
+  filter_frames(cfg, hat, frames.data(), n, dims, y.data());
+  return y;
+}
+
+SavgolStream::SavgolStream(int dims, const SavgolConfig& config) : config_(config), dims_(dims) {
+  config_.Validate();
+  if (dims < 1) throw Error("savgol stream: dims must be >= 1, got " + std::to_string(dims));
+  hat_ = savgol_hat_matrix(config_.window, config_.order);
+  ring_.resize(static_cast<size_t>(config_.window) * dims);
+  ptrs_.resize(config_.window);
+}
+
+const double* const* SavgolStream::window_at(long start) {
+  const int w = config_.window;
+  for (int i = 0; i < w; ++i) ptrs_[i] = ring_.data() + static_cast<size_t>((start + i) % w) * dims_;
+  return ptrs_.data();
+}
+
+int SavgolStream::push(const double* frame, double* out) {
+  const int w = config_.window, m = w / 2;
+  const long t = count_++;
+  std::copy_n(frame, dims_, ring_.data() + static_cast<size_t>(t % w) * dims_);
+  if (t < w - 1) return 0;
+  const double* const* win = window_at(t - w + 1);
+  if (t == w - 1) {  // first full window: the leading edge plus the first centred frame
+    for (int q = 0; q <= m; ++q) apply_row(hat_, q, win, dims_, out + static_cast<size_t>(q) * dims_);
+    return m + 1;
+  }
+  apply_row(hat_, m, win, dims_, out);
+  return 1;
+}
+
+int SavgolStream::finish(double* out) {
+  const int w = config_.window, m = w / 2;
+  const long n = count_;
+  count_ = 0;
+  if (n == 0) return 0;
+  if (n >= w) {
+    const double* const* win = window_at(n - w);
+    for (int q = m + 1; q < w; ++q) apply_row(hat_, q, win, dims_, out + static_cast<size_t>(q - m - 1) * dims_);
+    return m;
+  }
+  // Short stream: nothing was emitted yet and frames 0..n-1 sit unwrapped in the ring.
+  const SavgolConfig cfg = shrink_for(config_, n);
+  const Eigen::MatrixXd hat = savgol_hat_matrix(cfg.window, cfg.order);
+  filter_frames(cfg, hat, window_at(0), n, dims_, out);
+  return static_cast<int>(n);
+}
+
+}  // namespace transgesture
