@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <random>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "registry.hpp"
@@ -20,6 +19,7 @@
 #include "infer/impl.hpp"
 #include "motion/genea.hpp"
 #include "motion/skeleton.hpp"
+#include "util/parallel.hpp"
 
 namespace {
 
@@ -147,12 +147,12 @@ void generate_60s(const Options& o, const Generator& gen, const Audio& a) {
 // Seconds of wall time to run `ticks` frames of audio through n streams on o.threads threads.
 double run_streams(const Options& o, const Generator& gen, const Audio& a, int n, int ticks) {
   const int T = std::min(o.threads, n);
-  std::vector<std::thread> pool;
-  const auto t0 = Clock::now();
   double wall = 0;
   std::vector<double> walls(T, 0);
-  for (int t = 0; t < T; ++t) {
-    pool.emplace_back([&, t] {
+  // T long jobs on T threads: each thread takes one, so they run side by side.
+  parallel_for(size_t(T), T, [&](size_t ti) {
+    const int t = int(ti);
+    {
       const int mine = n / T + (t < n % T);
       std::vector<Stream> ss;
       for (int i = 0; i < mine; ++i) ss.push_back(gen.CreateStream());
@@ -173,10 +173,8 @@ double run_streams(const Options& o, const Generator& gen, const Audio& a, int n
       const auto s0 = Clock::now();
       for (int k = 15; k < 15 + ticks; ++k) tick(k);
       walls[t] = secs(s0);
-    });
-  }
-  for (auto& p : pool) p.join();
-  (void)t0;
+    }
+  });
   for (double w : walls) wall = std::max(wall, w);
   return wall;
 }

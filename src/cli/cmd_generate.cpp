@@ -43,9 +43,8 @@ transgesture::cli::Register reg([](CLI::App& app) {
     go.smoothing_order = opt->order;
     const Generator gen = Generator::Load(opt->model, go);
     if (fs::is_directory(opt->audio)) {
-      const int threads = opt->threads ? opt->threads : int(std::max(1u, std::thread::hardware_concurrency()));
       std::string first;
-      const int failed = generate_folder(gen, opt->audio, opt->out, !opt->raw_out.empty(), threads, &first);
+      const int failed = generate_folder(gen, opt->audio, opt->out, !opt->raw_out.empty(), opt->threads, &first);
       if (failed) fail(opt->audio, std::to_string(failed) + " file(s) failed; first: " + first);
       return;
     }

@@ -13,6 +13,7 @@
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "util/parallel.hpp"
 #include "util/progress.hpp"
 
 namespace transgesture {
@@ -107,18 +108,6 @@ std::map<std::string, CacheTake> previous_takes(const fs::path& out) {
     // An unreadable old index just means nothing is reused.
   }
   return prev;
-}
-
-void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn) {
-  std::atomic<size_t> next{0};
-  auto worker = [&] {
-    for (size_t i; (i = next++) < n;) fn(i);
-  };
-  std::vector<std::thread> pool;
-  const int t = std::max(1, std::min<int>(threads, static_cast<int>(n)));
-  for (int k = 1; k < t; ++k) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
 }
 
 }  // namespace
@@ -218,8 +207,7 @@ PrepareReport prepare_dataset(const PrepareConfig& config) {
   std::vector<char> ok(layout.takes.size(), 0), reused(layout.takes.size(), 0);
   Progress progress("prepare", layout.takes.size(), "takes");
   progress.quiet = !config.progress;
-  const int threads = config.threads > 0 ? config.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  parallel_for(layout.takes.size(), threads, [&](size_t i) {
+  parallel_for(layout.takes.size(), config.threads, [&](size_t i) {
     const DatasetTake& t = layout.takes[i];
     const std::string key = take_key(t, settings);
     auto prev = s.previous.find(t.split + "/" + t.name);

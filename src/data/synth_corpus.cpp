@@ -10,6 +10,7 @@
 
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "util/parallel.hpp"
 #include "util/progress.hpp"
 #include "data/synth.hpp"
 
@@ -96,33 +97,15 @@ void write_synth_corpus(const std::filesystem::path& dir, const SynthConfig& con
   std::vector<std::string> rows(jobs.size());
   Progress progress("synth", jobs.size(), "takes");
   progress.quiet = !show_progress;
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mu;
-  auto work = [&] {
-    for (size_t j; (j = next++) < jobs.size();) {
-      try {
-        const Job& job = jobs[j];
-        const std::string name = synth_take_name(job.split, job.index);
-        SynthTake take = synth_take(config, job.index, synth_take_seed(config.seed, job.split, job.index));
-        write_wav(dir / job.split / "wav" / (name + ".wav"), take.audio);
-        if (job.split != "tst") write_bvh(dir / job.split / "bvh" / (name + ".bvh"), take.motion);
-        rows[j] = metadata_row(name, take);
-        progress.advance();
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mu);
-        if (!error) error = std::current_exception();
-        next = jobs.size();
-      }
-    }
-  };
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  const size_t n_threads = std::min<size_t>(jobs.size(), config.threads ? config.threads : hw);
-  std::vector<std::thread> pool;
-  for (size_t i = 1; i < n_threads; ++i) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(jobs.size(), config.threads, [&](size_t j) {
+    const Job& job = jobs[j];
+    const std::string name = synth_take_name(job.split, job.index);
+    SynthTake take = synth_take(config, job.index, synth_take_seed(config.seed, job.split, job.index));
+    write_wav(dir / job.split / "wav" / (name + ".wav"), take.audio);
+    if (job.split != "tst") write_bvh(dir / job.split / "bvh" / (name + ".bvh"), take.motion);
+    rows[j] = metadata_row(name, take);
+    progress.advance();
+  });
   progress.finish();
   for (const char* split : {"trn", "val", "tst"}) write_metadata(dir, jobs, rows, split);
 }

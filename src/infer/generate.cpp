@@ -5,10 +5,11 @@
 #include <atomic>
 #include <cctype>
 #include <mutex>
-#include <thread>
+
 
 #include "transgesture/error.hpp"
 #include "util/npy.hpp"
+#include "util/parallel.hpp"
 #include "util/progress.hpp"
 
 namespace fs = std::filesystem;
@@ -75,28 +76,21 @@ int generate_folder(const Generator& gen, const fs::path& in_dir, const fs::path
   if (wavs.empty()) fail(in_dir.string(), "contains no .wav files");
   fs::create_directories(out_dir);
   Progress progress("generate", wavs.size(), "files");
-  std::atomic<size_t> next{0};
   std::atomic<int> failed{0};
   std::mutex mu;
-  auto work = [&] {
-    for (size_t i; (i = next.fetch_add(1)) < wavs.size();) {
-      const fs::path stem = out_dir / wavs[i].stem();
-      try {
-        generate_file(gen, wavs[i], fs::path(stem.string() + ".bvh"), raw ? fs::path(stem.string() + ".npy") : fs::path());
-      } catch (const Error& e) {
-        ++failed;
-        std::lock_guard<std::mutex> lock(mu);
-        if (first_error && first_error->empty()) *first_error = e.what();
-        progress.set_note(std::string("failed: ") + wavs[i].filename().string());
-      }
-      progress.advance();
+  // A file that fails is reported and skipped; anything but an Error stops the run.
+  parallel_for(wavs.size(), threads, [&](size_t i) {
+    const fs::path stem = out_dir / wavs[i].stem();
+    try {
+      generate_file(gen, wavs[i], fs::path(stem.string() + ".bvh"), raw ? fs::path(stem.string() + ".npy") : fs::path());
+    } catch (const Error& e) {
+      ++failed;
+      std::lock_guard<std::mutex> lock(mu);
+      if (first_error && first_error->empty()) *first_error = e.what();
+      progress.set_note(std::string("failed: ") + wavs[i].filename().string());
     }
-  };
-  const int n = std::clamp(threads, 1, int(wavs.size()));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+    progress.advance();
+  });
   progress.finish();
   return failed;
 }

@@ -1,11 +1,11 @@
 // The training loop: epochs of shuffled batches, Adam, validation, checkpoints, model file.
 #include <chrono>
 #include <cmath>
-#include <thread>
 
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "model/model_file.hpp"
+#include "util/parallel.hpp"
 #include "util/progress.hpp"
 #include "data/synth.hpp"
 #include "train/train.hpp"
@@ -99,7 +99,7 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
   mc.Validate();
   Model<float> net(mc);
   net.init(cfg.seed);
-  const int threads = cfg.threads > 0 ? cfg.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = default_threads(cfg.threads);
   net.set_threads(std::min(threads, cfg.batch), threads);
 
   nn::AdamConfig adam_cfg;

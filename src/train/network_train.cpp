@@ -1,9 +1,10 @@
 // Training passes of the model: each worker runs forward, loss and backward (BPTT through the
 // GRU states and the output feedback) on its slice of the batch; gradients are summed in order.
 #include <algorithm>
-#include <thread>
+
 
 #include "train/network_impl.hpp"
+#include "util/parallel.hpp"
 #include "transgesture/error.hpp"
 
 namespace transgesture {
@@ -190,16 +191,7 @@ nn::LossTerms Model<T>::evaluate(const T* x, const T* y, int batch, int steps,
     wk->grad.assign(data_.size(), T(0));
     detail::backward(cfg_, L, data_.data(), *wk, seq_pre);
   };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < nw; ++i) pool.emplace_back(job, i);
-  std::exception_ptr err;
-  try {
-    job(0);
-  } catch (...) {
-    err = std::current_exception();
-  }
-  for (auto& th : pool) th.join();
-  if (err) std::rethrow_exception(err);
+  parallel_for(size_t(nw), nw, [&](size_t i) { job(int(i)); });
   LossSums total;
   for (const auto& s : sums) {  // fixed order: deterministic for a given thread count
     total.mse += s.mse;
