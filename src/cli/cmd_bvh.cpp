@@ -31,7 +31,7 @@ void run_info(const std::string& path) {
 }
 
 transgesture::cli::Register reg([](CLI::App& app) {
-  CLI::App* g = transgesture::cli::group(app, "bvh", "Inspect and convert BVH files");
+  CLI::App* g = transgesture::cli::group(app, "bvh", "Inspect BVH files");
   auto path = std::make_shared<std::string>();
   CLI::App* info = g->add_subcommand("info", "Print joints, channels, frames, fps and duration");
   info->add_option("input", *path, "BVH file")->required();

@@ -118,7 +118,8 @@ void run_demo(const DemoConfig& c) {
   fs::create_directories(o);
   const bool espeak = have_program("espeak-ng");
   const std::string seed = std::to_string(c.seed);
-  Steps s(espeak ? 9 : 7);
+  // synth, prepare, train, generate, evaluate; espeak adds a generate; render 2 (+1 for espeak).
+  Steps s(5 + espeak + (c.render ? 2 + espeak : 0));
   s.step("Synthesise a speech-and-gesture corpus", {"synth", "--out", (o / "corpus").string(), "--seed", seed, "--trn",
          std::to_string(c.trn), "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", number(c.minutes)});
   s.step("Extract features into a cache", {"prepare", "--data", (o / "corpus").string(), "--out", (o / "cache").string()});

@@ -83,7 +83,10 @@ namespace {
 GeneratorImpl make_impl(ModelBundle bundle, const GeneratorOptions& options) {
   options.Validate();
   bundle.Validate();
-  GeneratorImpl g{std::move(bundle), options, SavgolConfig{options.smoothing_window, options.smoothing_order}};
+  GeneratorImpl g;
+  g.bundle = std::move(bundle);
+  g.options = options;
+  g.savgol = SavgolConfig{options.smoothing_window, options.smoothing_order};
   g.packed = pack_model(g.bundle, options.precision);
   g.skeleton = parse_bvh(g.bundle.skeleton_bvh, "model skeleton_bvh");
   if (g.skeleton.num_frames < 1) fail("model skeleton_bvh", "has no template frame");

@@ -285,7 +285,7 @@ std::string format_bvh(const Motion& m) {
   const Skeleton& sk = m.skeleton;
   const int n = sk.NumChannels();
   if (m.num_frames < 1 || m.values.size() != static_cast<size_t>(m.num_frames) * n)
-    throw Error("format_bvh: motion has " + std::to_string(m.values.size()) + " values, expected frames (" +
+    fail("format_bvh", "motion has " + std::to_string(m.values.size()) + " values, expected frames (" +
                 std::to_string(m.num_frames) + ", at least 1) x channels (" + std::to_string(n) + ")");
   std::vector<std::vector<int>> children(sk.joints.size());
   for (size_t j = 0; j < sk.joints.size(); ++j)

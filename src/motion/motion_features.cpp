@@ -47,7 +47,7 @@ FrameMatrix motion_expmaps(const Motion& motion, const std::vector<int>& joints)
 
 Motion resample_motion(const Motion& motion, double target_fps) {
   if (!(target_fps > 0) || !std::isfinite(target_fps))
-    throw Error("resample: target fps must be positive, got " + std::to_string(target_fps));
+    fail("resample", "target fps must be positive, got " + std::to_string(target_fps));
   Motion out;
   out.skeleton = motion.skeleton;
   const int n = motion.skeleton.NumChannels();
@@ -78,18 +78,18 @@ Motion resample_motion(const Motion& motion, double target_fps) {
 
 void NormStats::Validate() const {
   if (mean.size() != scale.size())
-    throw Error("norm stats: 'mean' has " + std::to_string(mean.size()) + " values but 'scale' has " +
+    fail("norm stats", "'mean' has " + std::to_string(mean.size()) + " values but 'scale' has " +
                 std::to_string(scale.size()));
   for (size_t d = 0; d < mean.size(); ++d) {
-    if (!std::isfinite(mean[d])) throw Error("norm stats: 'mean'[" + std::to_string(d) + "] is not finite");
+    if (!std::isfinite(mean[d])) fail("norm stats", "'mean'[" + std::to_string(d) + "] is not finite");
     if (!(scale[d] > 0) || !std::isfinite(scale[d]))
-      throw Error("norm stats: 'scale'[" + std::to_string(d) + "] must be positive and finite");
+      fail("norm stats", "'scale'[" + std::to_string(d) + "] must be positive and finite");
   }
 }
 
 FrameMatrix NormStats::normalize(const FrameMatrix& y) const {
   if (static_cast<size_t>(y.cols()) != dims())
-    throw Error("normalize: data has " + std::to_string(y.cols()) + " dims, stats have " + std::to_string(dims()));
+    fail("normalize", "data has " + std::to_string(y.cols()) + " dims, stats have " + std::to_string(dims()));
   FrameMatrix z(y.rows(), y.cols());
   for (Eigen::Index r = 0; r < y.rows(); ++r)
     for (Eigen::Index c = 0; c < y.cols(); ++c) z(r, c) = (y(r, c) - mean[c]) / scale[c];
@@ -98,7 +98,7 @@ FrameMatrix NormStats::normalize(const FrameMatrix& y) const {
 
 FrameMatrix NormStats::denormalize(const FrameMatrix& z) const {
   if (static_cast<size_t>(z.cols()) != dims())
-    throw Error("denormalize: data has " + std::to_string(z.cols()) + " dims, stats have " + std::to_string(dims()));
+    fail("denormalize", "data has " + std::to_string(z.cols()) + " dims, stats have " + std::to_string(dims()));
   FrameMatrix y(z.rows(), z.cols());
   for (Eigen::Index r = 0; r < z.rows(); ++r)
     for (Eigen::Index c = 0; c < z.cols(); ++c) y(r, c) = z(r, c) * scale[c] + mean[c];
@@ -111,32 +111,32 @@ NormStats NormStats::from_json(const nlohmann::json& j, const std::string& where
   NormStats s;
   for (const char* field : {"mean", "scale"}) {
     if (!j.is_object() || !j.contains(field) || !j[field].is_array())
-      throw Error(where + ": field '" + field + "' must be an array of numbers");
+      fail(where, std::string("field '") + field + "' must be an array of numbers");
     auto& v = std::string(field) == "mean" ? s.mean : s.scale;
     for (const auto& x : j[field]) {
-      if (!x.is_number()) throw Error(where + ": field '" + field + "' holds a non-number");
+      if (!x.is_number()) fail(where, std::string("field '") + field + "' holds a non-number");
       v.push_back(x.get<double>());
     }
   }
   try {
     s.Validate();
   } catch (const Error& e) {
-    throw Error(where + ": " + e.what());
+    fail(where, e.what());
   }
   return s;
 }
 
 NormStats fit_norm_stats(const std::vector<FrameMatrix>& data) {
-  if (data.empty()) throw Error("fit_norm_stats: no training data");
+  if (data.empty()) fail("fit_norm_stats", "no training data");
   const Eigen::Index d = data[0].cols();
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(d);
   double rows = 0;
   for (const FrameMatrix& m : data) {
-    if (m.cols() != d) throw Error("fit_norm_stats: matrices have different numbers of columns");
+    if (m.cols() != d) fail("fit_norm_stats", "matrices have different numbers of columns");
     sum += m.colwise().sum().transpose();
     rows += static_cast<double>(m.rows());
   }
-  if (rows == 0) throw Error("fit_norm_stats: training data has no frames");
+  if (rows == 0) fail("fit_norm_stats", "training data has no frames");
   NormStats s;
   s.mean.resize(d);
   s.scale.assign(d, 0.0);
@@ -150,24 +150,9 @@ NormStats fit_norm_stats(const std::vector<FrameMatrix>& data) {
   return s;
 }
 
-NormStats read_norm_stats(const std::filesystem::path& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path.string() + ": invalid JSON: " + e.what());
-  }
-  return NormStats::from_json(j, path.string());
-}
-
-void write_norm_stats(const std::filesystem::path& path, const NormStats& stats) {
-  stats.Validate();
-  write_file_atomic(path, stats.to_json().dump(1) + "\n");
-}
-
 std::vector<double> template_frame(const Motion& motion, TemplatePose pose) {
   const int n = motion.skeleton.NumChannels();
-  if (motion.num_frames < 1) throw Error("template_frame: motion has no frames");
+  if (motion.num_frames < 1) fail("template_frame", "motion has no frames");
   if (pose == TemplatePose::RestFrame) return std::vector<double>(motion.Frame(0), motion.Frame(0) + n);
   std::vector<double> mean(n, 0.0);
   for (int f = 0; f < motion.num_frames; ++f)
@@ -180,17 +165,17 @@ Motion motion_from_expmaps(const Skeleton& skeleton, const std::vector<double>& 
                            const std::vector<int>& joints, const FrameMatrix& expmaps, double frame_time) {
   const int n = skeleton.NumChannels();
   if (static_cast<int>(template_values.size()) != n)
-    throw Error("motion_from_expmaps: template has " + std::to_string(template_values.size()) +
+    fail("motion_from_expmaps", "template has " + std::to_string(template_values.size()) +
                 " values, skeleton has " + std::to_string(n) + " channels");
   if (expmaps.cols() != 3 * static_cast<Eigen::Index>(joints.size()))
-    throw Error("motion_from_expmaps: " + std::to_string(expmaps.cols()) + " columns, expected 3 x " +
+    fail("motion_from_expmaps", std::to_string(expmaps.cols()) + " columns, expected 3 x " +
                 std::to_string(joints.size()) + " joints");
-  if (expmaps.rows() < 1) throw Error("motion_from_expmaps: no frames");
+  if (expmaps.rows() < 1) fail("motion_from_expmaps", "no frames");
   std::vector<ChannelLayout> layouts;
   for (int j : joints) {
     layouts.push_back(channel_layout(skeleton.joints.at(j)));
     if (layouts.back().num_rot != 3)
-      throw Error("motion_from_expmaps: joint '" + skeleton.joints[j].name + "' needs 3 rotation channels");
+      fail("motion_from_expmaps", "joint '" + skeleton.joints[j].name + "' needs 3 rotation channels");
   }
   Motion m;
   m.skeleton = skeleton;

@@ -40,8 +40,6 @@ struct NormStats {
   static NormStats from_json(const nlohmann::json& j, const std::string& where);
 };
 NormStats fit_norm_stats(const std::vector<FrameMatrix>& data);
-NormStats read_norm_stats(const std::filesystem::path& path);
-void write_norm_stats(const std::filesystem::path& path, const NormStats& stats);  // atomic
 
 // Where the channels the model does not predict come from.
 enum class TemplatePose { RestFrame, Mean };

@@ -32,7 +32,7 @@ EulerOrder euler_order(const char* name) {
     else o[i] = c - 'X';
   }
   if (!ok || o[0] == o[1] || o[1] == o[2] || o[0] == o[2])
-    throw Error("euler order '" + s + "': expected three different axes such as ZXY");
+    fail("euler order '" + s + "'", "expected three different axes such as ZXY");
   return o;
 }
 

@@ -44,9 +44,9 @@ void filter_frames(const SavgolConfig& cfg, const Eigen::MatrixXd& hat, const do
 
 void SavgolConfig::Validate() const {
   if (window < 1 || window % 2 == 0 || window > 100001)
-    throw Error("savgol: 'window' must be odd and in 1..100001, got " + std::to_string(window));
+    fail("savgol", "'window' must be odd and in 1..100001, got " + std::to_string(window));
   if (order < 0 || order >= window)
-    throw Error("savgol: 'order' must be in 0..window-1 (" + std::to_string(window - 1) + "), got " +
+    fail("savgol", "'order' must be in 0..window-1 (" + std::to_string(window - 1) + "), got " +
                 std::to_string(order));
 }
 
@@ -80,7 +80,7 @@ FrameMatrix savgol_filter(const FrameMatrix& x, const SavgolConfig& config) {
 
 SavgolStream::SavgolStream(int dims, const SavgolConfig& config) : config_(config), dims_(dims) {
   config_.Validate();
-  if (dims < 1) throw Error("savgol stream: dims must be >= 1, got " + std::to_string(dims));
+  if (dims < 1) fail("savgol stream", "dims must be >= 1, got " + std::to_string(dims));
   hat_ = savgol_hat_matrix(config_.window, config_.order);
   ring_.resize(static_cast<size_t>(config_.window) * dims);
   ptrs_.resize(config_.window);

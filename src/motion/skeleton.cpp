@@ -31,7 +31,7 @@ int Skeleton::Require(const std::string& name) const {
   std::string msg = "no joint named '" + name + "'";
   if (!near.empty()) msg += "; nearest:";
   for (size_t k = 0; k < near.size() && k < 3; ++k) msg += (k ? ", " : " ") + near[k].second;
-  throw Error("skeleton: " + msg);
+  fail("skeleton", msg);
 }
 
 int edit_distance(const std::string& a, const std::string& b) {
@@ -148,7 +148,7 @@ const std::vector<std::string>& named_joint_set(const std::string& name) {
   if (name == "upper-body") return ub;
   if (name == "upper-body-fingers") return ubf;
   if (name == "full-body") return fb;
-  throw Error("joint set '" + name + "': not a named set (upper-body, upper-body-fingers, full-body)");
+  fail("joint set '" + name + "'", "not a named set (upper-body, upper-body-fingers, full-body)");
 }
 
 std::vector<int> resolve_joint_names(const Skeleton& skeleton, const std::vector<std::string>& names,
@@ -159,13 +159,13 @@ std::vector<int> resolve_joint_names(const Skeleton& skeleton, const std::vector
     try {
       i = skeleton.Require(n);
     } catch (const Error& e) {
-      throw Error(where + ": " + e.what());
+      fail(where, e.what());
     }
-    if (skeleton.joints[i].end_site) throw Error(where + ": '" + n + "' is an end site, which has no rotation");
-    if (std::find(idx.begin(), idx.end(), i) != idx.end()) throw Error(where + ": joint '" + n + "' listed twice");
+    if (skeleton.joints[i].end_site) fail(where, "'" + n + "' is an end site, which has no rotation");
+    if (std::find(idx.begin(), idx.end(), i) != idx.end()) fail(where, "joint '" + n + "' listed twice");
     idx.push_back(i);
   }
-  if (idx.empty()) throw Error(where + ": the joint set is empty");
+  if (idx.empty()) fail(where, "the joint set is empty");
   return idx;
 }
 
@@ -180,7 +180,7 @@ std::vector<int> resolve_joint_set(const Skeleton& skeleton, const std::string& 
   if (std::find(known.begin(), known.end(), spec) != known.end())
     return resolve_joint_names(skeleton, named_joint_set(spec), "joint set " + spec);
   if (!std::filesystem::is_regular_file(spec))
-    throw Error("joint set '" + spec + "': neither a named set (upper-body, upper-body-fingers, full-body, all) "
+    fail("joint set '" + spec + "'", "neither a named set (upper-body, upper-body-fingers, full-body, all) "
                 "nor a readable file");
   std::istringstream in(read_file(spec));
   std::vector<std::string> names;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -139,6 +140,22 @@ void check_arm_motion_follows_audio_energy() {
   EXPECT_GT(r_own, r_other + 0.3) << "the motion should follow its own audio, not any audio";
 }
 
+// The demo numbers its steps "[k/n]": with --no-render the count must leave out the renders.
+void check_step_counter_counts_the_steps_run() {
+  std::istringstream log(read_file(demo_dir().string() + ".log"));
+  std::string line;
+  int expected = 1, total = -1;
+  while (std::getline(log, line)) {
+    int k = 0, n = 0;
+    if (std::sscanf(line.c_str(), "[%d/%d]", &k, &n) != 2) continue;
+    EXPECT_EQ(k, expected++) << line;
+    if (total < 0) total = n;
+    EXPECT_EQ(n, total) << line;
+  }
+  EXPECT_GT(total, 0) << "no numbered steps in the demo log";
+  EXPECT_EQ(expected - 1, total) << "the demo announced " << total << " steps but ran " << expected - 1;
+}
+
 }  // namespace
 
 // One test, so that ctest (a process per test) runs the few-minute demo once.
@@ -147,4 +164,5 @@ TEST(Quality, DemoLearnsTheTask) {
   check_validation_mse_below_mean_pose();
   check_generated_std_at_least_half_of_ground_truth();
   check_arm_motion_follows_audio_energy();
+  check_step_counter_counts_the_steps_run();
 }

@@ -1,0 +1,17 @@
+// `transgesture info`: version and build configuration, for bug reports.
+#include <cstdio>
+
+#include <Eigen/Core>
+
+#include "registry.hpp"
+#include "transgesture/version.hpp"
+
+namespace {
+transgesture::cli::Register reg([](CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("info", "Print the version and build configuration");
+  cmd->callback([] {
+    std::printf("transgesture %s (C++%ld, Eigen %d.%d.%d, BLAS: OpenBLAS)\n", TRANSGESTURE_VERSION,
+                __cplusplus / 100 % 100, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION);
+  });
+});
+}  // namespace
