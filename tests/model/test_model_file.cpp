@@ -111,3 +111,37 @@ TEST(ModelFile, TruncatedAndForeignFilesAreErrors) {
   EXPECT_THROW(load_model(temp("text.safetensors")), Error);
   EXPECT_THROW(load_model(temp("absent.safetensors")), Error);
 }
+
+// A flipped bit anywhere in the tensor data is an error naming the file, not different motion.
+TEST(ModelFile, CorruptWeightsFailTheChecksum) {
+  const fs::path good = temp("checked.safetensors");
+  save_model(good, small_bundle());
+  const SafeTensors st = read_safetensors(good);
+  ASSERT_TRUE(st.metadata.count("checksum"));
+  EXPECT_EQ(st.metadata.at("checksum"), tensor_checksum(st));
+  EXPECT_EQ(st.metadata.at("checksum").rfind("fnv1a64:", 0), 0u);
+
+  const std::string bytes = read_file(good);
+  uint64_t header = 0;
+  for (int i = 7; i >= 0; --i) header = header << 8 | uint8_t(bytes[i]);
+  const size_t data = 8 + header, n = bytes.size() - data;
+  ASSERT_GT(n, 100u);
+  for (size_t at : {data, data + n / 2, bytes.size() - 1}) {  // first, middle and last data byte
+    std::string bad = bytes;
+    bad[at] ^= 0x10;
+    const fs::path p = temp("flipped.safetensors");
+    write_file_atomic(p, bad);
+    const std::string e = error_of([&] { load_model(p); });
+    EXPECT_NE(e.find("checksum mismatch"), std::string::npos) << "byte " << at << ": " << e;
+    EXPECT_NE(e.find(p.string()), std::string::npos) << e;
+  }
+}
+
+// Files written before the checksum existed still load.
+TEST(ModelFile, FilesWithoutChecksumStillLoad) {
+  SafeTensors st = model_to_safetensors(small_bundle());
+  st.metadata.erase("checksum");
+  const fs::path p = temp("old.safetensors");
+  write_safetensors(p, st);
+  EXPECT_EQ(load_model(p).weights, small_bundle().weights);
+}
