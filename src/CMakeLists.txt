@@ -16,7 +16,7 @@ function(tg_module name)
   add_library(tg_${name} STATIC ${sources} ${M_UNPARSED_ARGUMENTS})
   add_library(transgesture::${name} ALIAS tg_${name})
   set_target_properties(tg_${name} PROPERTIES OUTPUT_NAME transgesture_${name}
-                        EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+                        EXPORT_NAME ${name})
   target_include_directories(tg_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>

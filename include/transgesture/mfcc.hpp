@@ -89,7 +89,7 @@ class MfccExtractor {
   bool IsFinished() const { return finished_; }
   int64_t NumSamples() const { return total_; }  // samples seen so far at config.sample_rate
   size_t BufferedSamples() const { return buf_.size(); }  // bounded: about one window + 16 Ki
-  const MfccConfig& config() const { return config_; }
+  const MfccConfig& Config() const { return config_; }
 
  private:
   struct Core;
