@@ -29,3 +29,21 @@ foreach(module util audio motion model nn train data eval render infer cli)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${module})
   endforeach()
 endforeach()
+
+# Beyond the modules: the installed package as an outside project uses it (label install),
+# and the documentation's C++ snippets (label docs). Shell scripts; see their top comments.
+find_program(TG_BASH bash REQUIRED)
+add_executable(tg_make_model install/make_model.cpp)  # an untrained model file for the test
+target_link_libraries(tg_make_model PRIVATE tg_model)
+set(TG_INSTALL_WAV ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/mfcc/speech_16k.wav)
+if(NOT EXISTS ${TG_INSTALL_WAV})
+  set(TG_INSTALL_WAV ${PROJECT_SOURCE_DIR}/../shared/data/speech/jfk.wav)
+endif()
+add_test(NAME install
+  COMMAND ${TG_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} ${CMAKE_INSTALL_LIBDIR} $<TARGET_FILE:tg_make_model> ${TG_INSTALL_WAV})
+set_tests_properties(install PROPERTIES LABELS install TIMEOUT 600)
+add_test(NAME doc_snippets
+  COMMAND ${TG_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_snippets.sh ${PROJECT_SOURCE_DIR}
+          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/install/shadow)
+set_tests_properties(doc_snippets PROPERTIES LABELS docs TIMEOUT 300)
