@@ -35,10 +35,7 @@ endforeach()
 find_program(TG_BASH bash REQUIRED)
 add_executable(tg_make_model install/make_model.cpp)  # an untrained model file for the test
 target_link_libraries(tg_make_model PRIVATE tg_model)
-set(TG_INSTALL_WAV ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/mfcc/speech_16k.wav)
-if(NOT EXISTS ${TG_INSTALL_WAV})
-  set(TG_INSTALL_WAV ${PROJECT_SOURCE_DIR}/../shared/data/speech/jfk.wav)
-endif()
+set(TG_INSTALL_WAV ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/mfcc/speech_16k.wav)  # real speech
 add_test(NAME install
   COMMAND ${TG_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR}
           ${PROJECT_SOURCE_DIR} ${CMAKE_INSTALL_LIBDIR} $<TARGET_FILE:tg_make_model> ${TG_INSTALL_WAV})
