@@ -4,9 +4,9 @@
 
 #include <random>
 
-#include "transgesture/bvh.hpp"
 #include "motion/motion_features.hpp"
 #include "motion/savgol.hpp"
+#include "transgesture/bvh.hpp"
 
 using namespace transgesture;
 

@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "train/network.hpp"
 #include "nn/nn.hpp"
+#include "train/network.hpp"
 
 using namespace transgesture;
 

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <vector>
 
+#include "infer/impl.hpp"
 #include "motion/genea.hpp"
 #include "motion/skeleton.hpp"
 #include "transgesture/transgesture.hpp"
-#include "infer/impl.hpp"
 
 namespace {
 using namespace transgesture;

@@ -3,8 +3,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "transgesture/error.hpp"
 #include "model/model_file.hpp"
+#include "transgesture/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

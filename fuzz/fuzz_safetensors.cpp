@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "transgesture/error.hpp"
 #include "model/safetensors.hpp"
+#include "transgesture/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace transgesture;

@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
-#include "registry.hpp"
-#include "nn/nn.hpp"
-#include "transgesture/transgesture.hpp"
 #include "infer/impl.hpp"
 #include "motion/genea.hpp"
 #include "motion/skeleton.hpp"
+#include "nn/nn.hpp"
+#include "registry.hpp"
+#include "transgesture/transgesture.hpp"
 #include "util/parallel.hpp"
 
 namespace {

@@ -4,9 +4,9 @@
 #include <memory>
 #include <string>
 
+#include "eval/metrics.hpp"
 #include "registry.hpp"
 #include "util/fileio.hpp"
-#include "eval/metrics.hpp"
 
 namespace {
 

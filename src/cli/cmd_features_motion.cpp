@@ -5,11 +5,11 @@
 #include <string>
 #include <vector>
 
+#include "motion/motion_features.hpp"
 #include "registry.hpp"
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "motion/motion_features.hpp"
 #include "util/npy.hpp"
 
 namespace {

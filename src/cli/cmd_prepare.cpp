@@ -1,8 +1,8 @@
 // `transgesture prepare`: a GENEA-layout dataset -> feature cache for training.
 #include <cstdio>
 
-#include "registry.hpp"
 #include "data/dataset.hpp"
+#include "registry.hpp"
 
 namespace {
 transgesture::cli::Register reg([](CLI::App& app) {

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "motion/skeleton.hpp"
 #include "registry.hpp"
 #include "transgesture/error.hpp"
-#include "motion/skeleton.hpp"
 #include "transgesture/transgesture.hpp"
 
 namespace {

@@ -3,8 +3,8 @@
 #include <memory>
 #include <string>
 
-#include "registry.hpp"
 #include "data/synth.hpp"
+#include "registry.hpp"
 
 namespace {
 transgesture::cli::Register reg([](CLI::App& app) {

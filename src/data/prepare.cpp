@@ -7,9 +7,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "data/dataset.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/bvh.hpp"
-#include "data/dataset.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"

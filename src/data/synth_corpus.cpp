@@ -8,11 +8,11 @@
 #include <sstream>
 #include <thread>
 
+#include "data/synth.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/parallel.hpp"
 #include "util/progress.hpp"
-#include "data/synth.hpp"
 
 namespace transgesture {
 

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "transgesture/error.hpp"
-#include "motion/genea.hpp"
 #include "data/synth.hpp"
+#include "motion/genea.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "transgesture/error.hpp"
 #include "data/synth.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

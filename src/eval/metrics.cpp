@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <map>
 
-#include "transgesture/error.hpp"
 #include "motion/motion_features.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "transgesture/bvh.hpp"
 #include "motion/skeleton.hpp"
+#include "transgesture/bvh.hpp"
 
 namespace transgesture {
 

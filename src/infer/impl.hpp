@@ -5,10 +5,10 @@
 #include <memory>
 #include <vector>
 
-#include "transgesture/mfcc.hpp"
 #include "model/model_file.hpp"
 #include "motion/savgol.hpp"
 #include "motion/skeleton.hpp"
+#include "transgesture/mfcc.hpp"
 #include "transgesture/transgesture.hpp"
 
 namespace transgesture::detail {
@@ -98,7 +98,7 @@ struct StreamBuffers {
   FrameQueue queue;
 };
 
-// For tests, benchmarks and the trainer: a Generator from a model in memory, and read access
+// For tests and benchmarks: a Generator from a model in memory, and read access
 // to what it was built from.
 struct Access {
   static Generator make(ModelBundle bundle, const GeneratorOptions& options = {});

@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "infer/impl.hpp"
-#include "transgesture/error.hpp"
 #include "motion/rotation.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

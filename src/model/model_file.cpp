@@ -5,11 +5,11 @@
 #include <cmath>
 #include <set>
 
+#include "model/config.hpp"
+#include "motion/genea.hpp"
+#include "motion/skeleton.hpp"
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
-#include "motion/genea.hpp"
-#include "model/config.hpp"
-#include "motion/skeleton.hpp"
 
 namespace transgesture {
 using nlohmann::json;

@@ -17,8 +17,8 @@
 
 #include "audio/mfcc_json.hpp"
 #include "model/config.hpp"
-#include "motion/motion_features.hpp"
 #include "model/safetensors.hpp"
+#include "motion/motion_features.hpp"
 
 namespace transgesture {
 

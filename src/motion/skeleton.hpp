@@ -8,8 +8,8 @@
 
 #include <Eigen/Core>
 
-#include "transgesture/bvh.hpp"
 #include "motion/rotation.hpp"
+#include "transgesture/bvh.hpp"
 
 namespace transgesture {
 

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <string>
 
-#include "transgesture/error.hpp"
 #include "nn/nn.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture::nn {
 

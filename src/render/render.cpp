@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "transgesture/error.hpp"
 #include "motion/skeleton.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

@@ -12,8 +12,8 @@
 
 #include <Eigen/Core>
 
-#include "transgesture/bvh.hpp"
 #include "motion/skeleton.hpp"
+#include "transgesture/bvh.hpp"
 
 namespace transgesture {
 

@@ -2,9 +2,9 @@
 // readers accept them; checksums are computed here.
 #include <array>
 
+#include "render/render.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "render/render.hpp"
 
 namespace transgesture {
 

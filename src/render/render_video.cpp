@@ -8,10 +8,10 @@
 
 #include <unistd.h>
 
+#include "render/render.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/error.hpp"
 #include "util/progress.hpp"
-#include "render/render.hpp"
 
 namespace transgesture {
 

@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <sstream>
 
-#include "transgesture/error.hpp"
 #include "model/model_file.hpp"
 #include "model/safetensors.hpp"
 #include "train/train.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

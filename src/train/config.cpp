@@ -2,8 +2,8 @@
 #include <cmath>
 #include <string>
 
-#include "transgesture/error.hpp"
 #include "train/train.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <string>
 
-#include "transgesture/error.hpp"
 #include "data/synth.hpp"
 #include "train/train.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 

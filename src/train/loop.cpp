@@ -2,13 +2,13 @@
 #include <chrono>
 #include <cmath>
 
+#include "data/synth.hpp"
+#include "model/model_file.hpp"
+#include "train/train.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "model/model_file.hpp"
 #include "util/parallel.hpp"
 #include "util/progress.hpp"
-#include "data/synth.hpp"
-#include "train/train.hpp"
 
 namespace transgesture {
 

@@ -4,8 +4,8 @@
 
 
 #include "train/network_impl.hpp"
-#include "util/parallel.hpp"
 #include "transgesture/error.hpp"
+#include "util/parallel.hpp"
 
 namespace transgesture {
 

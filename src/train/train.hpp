@@ -22,8 +22,8 @@
 #include <nlohmann/json.hpp>
 
 #include "data/dataset.hpp"
-#include "train/network.hpp"
 #include "nn/nn.hpp"
+#include "train/network.hpp"
 
 namespace transgesture {
 

@@ -12,10 +12,10 @@
 #include <random>
 #include <sstream>
 
+#include "audio/mfcc_json.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "audio/mfcc_json.hpp"
 #include "util/npy.hpp"
 
 namespace fs = std::filesystem;

@@ -10,12 +10,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "transgesture/audio.hpp"
-#include "transgesture/bvh.hpp"
 #include "data/dataset.hpp"
-#include "util/fileio.hpp"
 #include "motion/skeleton.hpp"
 #include "train/train.hpp"
+#include "transgesture/audio.hpp"
+#include "transgesture/bvh.hpp"
+#include "util/fileio.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;

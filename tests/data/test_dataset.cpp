@@ -7,11 +7,11 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "transgesture/bvh.hpp"
 #include "data/dataset.hpp"
+#include "data/synth.hpp"
+#include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "data/synth.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;

@@ -11,11 +11,11 @@
 #include <set>
 #include <string>
 
-#include "transgesture/error.hpp"
-#include "util/fileio.hpp"
+#include "data/synth.hpp"
 #include "motion/genea.hpp"
 #include "motion/skeleton.hpp"
-#include "data/synth.hpp"
+#include "transgesture/error.hpp"
+#include "util/fileio.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The documentation's C++ must compile against the real API: the usage example at the top of
-# include/transgesture/transgesture.hpp and every ```cpp block of README.md.
+# include/transgesture/transgesture.hpp and every ```cpp block of README.md and docs/*.md.
 #
 # Wrapping convention: the header's example is the comment lines from the first "//   #include"
 # line to the bare "//" line that ends it (the one followed by prose, i.e. a comment line not
@@ -31,8 +31,8 @@ awk -v out="$tmp/0" '
 awk -v dir="$tmp" '
   /^```cpp[[:space:]]*$/ { n++; on = 1; print FILENAME ":" NR > (dir "/" n ".where"); next }
   on && /^```/ { on = 0; next }
-  on { print > (dir "/" n ".txt") }' "$src/README.md"
-[ -f "$tmp/1.txt" ] || fail "no \`\`\`cpp block found in $src/README.md"
+  on { print > (dir "/" n ".txt") }' "$src/README.md" "$src"/docs/*.md
+[ -f "$tmp/1.txt" ] || fail "no \`\`\`cpp block found in $src/README.md or docs/"
 
 count=0
 for txt in "$tmp"/*.txt; do

@@ -8,11 +8,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "data/synth.hpp"
+#include "eval/metrics.hpp"
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "eval/metrics.hpp"
-#include "data/synth.hpp"
 
 namespace tg = transgesture;
 namespace fs = std::filesystem;

@@ -14,12 +14,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "transgesture/error.hpp"
-#include "transgesture/transgesture.hpp"
 #include "infer/impl.hpp"  // the umbrella header (includes generate.hpp)
 #include "motion/genea.hpp"
-#include "util/npy.hpp"
 #include "motion/skeleton.hpp"
+#include "transgesture/error.hpp"
+#include "transgesture/transgesture.hpp"
+#include "util/npy.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;

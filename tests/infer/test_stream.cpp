@@ -7,15 +7,15 @@
 #include <cstdlib>
 #include <new>
 #include <random>
-#include <thread>
 
-#include "transgesture/error.hpp"
-#include "transgesture/transgesture.hpp"
 #include "infer/impl.hpp"
-#include "train/network.hpp"
 #include "motion/genea.hpp"
 #include "motion/rotation.hpp"
 #include "motion/skeleton.hpp"
+#include "train/network.hpp"
+#include "transgesture/error.hpp"
+#include "transgesture/transgesture.hpp"
+#include "util/parallel.hpp"
 
 // Counting allocator: every global operator new in this executable bumps the counter.
 static std::atomic<long> g_allocs{0};
@@ -313,8 +313,6 @@ TEST(Stream, OneGeneratorSharedByThreadsGivesTheSameFrames) {
   const Audio a = speech(1.0, 4), b = speech(1.2, 5);
   const Generated ra = generate(gen, a), rb = generate(gen, b);
   std::vector<Generated> got(4);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < 4; ++t) pool.emplace_back([&, t] { got[t] = generate(gen, t % 2 ? b : a); });
-  for (auto& t : pool) t.join();
+  parallel_for(4, 4, [&](size_t t) { got[t] = generate(gen, t % 2 ? b : a); });
   for (int t = 0; t < 4; ++t) EXPECT_EQ(got[t].motion.values, (t % 2 ? rb : ra).motion.values) << t;
 }

@@ -3,11 +3,11 @@
 
 #include <filesystem>
 
+#include "model/model_file.hpp"
+#include "motion/genea.hpp"
+#include "motion/skeleton.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "motion/genea.hpp"
-#include "model/model_file.hpp"
-#include "motion/skeleton.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;

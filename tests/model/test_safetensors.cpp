@@ -9,9 +9,9 @@
 #include <limits>
 #include <random>
 
+#include "model/safetensors.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "model/safetensors.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;

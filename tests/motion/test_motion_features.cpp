@@ -7,9 +7,9 @@
 #include <numbers>
 #include <random>
 
+#include "motion/motion_features.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "motion/motion_features.hpp"
 #include "util/npy.hpp"
 
 using namespace transgesture;

@@ -4,8 +4,8 @@
 #include <numbers>
 #include <random>
 
-#include "transgesture/error.hpp"
 #include "motion/rotation.hpp"
+#include "transgesture/error.hpp"
 
 using namespace transgesture;
 using Eigen::Matrix3d;

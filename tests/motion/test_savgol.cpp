@@ -2,9 +2,9 @@
 
 #include <string>
 
+#include "motion/savgol.hpp"
 #include "transgesture/error.hpp"
 #include "util/npy.hpp"
-#include "motion/savgol.hpp"
 
 using namespace transgesture;
 

@@ -3,9 +3,9 @@
 #include <filesystem>
 #include <string>
 
+#include "motion/skeleton.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "motion/skeleton.hpp"
 
 using namespace transgesture;
 using Eigen::Vector3d;

@@ -6,8 +6,8 @@
 #include <functional>
 #include <random>
 
-#include "transgesture/error.hpp"
 #include "nn/nn.hpp"
+#include "transgesture/error.hpp"
 
 using namespace transgesture::nn;
 using Vec = std::vector<double>;

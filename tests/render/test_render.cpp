@@ -6,12 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include "data/synth.hpp"
+#include "motion/skeleton.hpp"
+#include "render/render.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "render/render.hpp"
-#include "motion/skeleton.hpp"
-#include "data/synth.hpp"
 
 namespace tg = transgesture;
 namespace fs = std::filesystem;

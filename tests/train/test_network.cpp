@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "transgesture/error.hpp"
 #include "train/network.hpp"
+#include "transgesture/error.hpp"
 
 using namespace transgesture;
 

@@ -13,13 +13,13 @@
 #include <thread>
 
 #include "data/dataset.hpp"
+#include "data/synth.hpp"
+#include "model/model_file.hpp"
+#include "model/safetensors.hpp"
+#include "train/train.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
-#include "model/model_file.hpp"
 #include "util/npy.hpp"
-#include "model/safetensors.hpp"
-#include "data/synth.hpp"
-#include "train/train.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
