@@ -23,6 +23,25 @@ pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 
+# Python bindings (python/): on by default when Python 3 (interpreter, headers, NumPy) and
+# pybind11's CMake package are found. Debian's /usr/bin/python3 is preferred over a python3
+# earlier on PATH (a pyenv shim has neither Debian's NumPy nor pytest); override with
+# -DPython3_EXECUTABLE=...
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python used for the bindings and their tests")
+endif()
+find_package(Python3 3.8 COMPONENTS Interpreter Development.Module NumPy)
+find_package(pybind11 CONFIG QUIET)
+if(Python3_FOUND AND pybind11_FOUND)
+  set(TG_PYTHON_DEFAULT ON)
+else()
+  set(TG_PYTHON_DEFAULT OFF)
+endif()
+option(TG_BUILD_PYTHON "Build the Python module (python/, needs pybind11)" ${TG_PYTHON_DEFAULT})
+if(TG_BUILD_PYTHON AND NOT (Python3_FOUND AND pybind11_FOUND))
+  message(FATAL_ERROR "TG_BUILD_PYTHON needs Python 3 with NumPy and headers, and pybind11 (pybind11-dev)")
+endif()
+
 add_compile_options(-Wall -Wextra)
 if(TG_NATIVE)
   add_compile_options(-march=native)
@@ -39,6 +58,9 @@ add_subdirectory(src)
 if(TG_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(TG_BUILD_PYTHON)  # after tests/: its tests use tg_make_model
+  add_subdirectory(python)
 endif()
 if(TG_BUILD_BENCH)
   add_subdirectory(bench)
