@@ -1,5 +1,6 @@
 """Generation from Python against the CLI, streams against offline, batches against streams."""
 import subprocess
+import wave
 
 import numpy as np
 import pytest
@@ -8,9 +9,7 @@ import transgesture as tg
 
 
 def read_wav_samples(path):
-    # The library's own reader, via a stream-free route: mfcc is not needed; use the CLI-free
-    # Python generate on the path and on samples decoded here (16-bit PCM WAV, mono).
-    import wave
+    """The fixture's samples decoded here (mono 16-bit PCM, x / 32768 like libsndfile)."""
     with wave.open(str(path)) as w:
         assert w.getnchannels() == 1 and w.getsampwidth() == 2
         rate = w.getframerate()

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import threading
 import time
+import warnings
 import wave
 
 import numpy as np
@@ -82,11 +83,18 @@ def test_two_threads_same_frames_and_parallel(gen, model, long_audio, tmp_path):
         # What this machine allows right now: two processes vs one (no GIL between them).
         r_procs = run_processes(model, npy, 2, n) / run_processes(model, npy, 1, 2 * n)
         seen.append((round(r_threads, 3), round(r_procs, 3)))
-        # Held GIL: r_threads ~ 1 whatever the load. Released: r_threads ~ r_procs. Pass when
-        # clearly below 1: under 0.85, or (on a loaded machine) nearer r_procs than 1.
-        if r_threads < 0.85 or (r_procs < 0.9 and r_threads < (1 + r_procs) / 2):
+        # Held GIL: r_threads ~ 1 whatever the load; released: r_threads ~ r_procs. An attempt
+        # counts only if two processes did run in parallel (r_procs < 0.8); it passes when the
+        # threads are clearly below 1: under 0.85, or nearer r_procs than 1.
+        if r_procs < 0.8 and r_threads < max(0.85, (1 + r_procs) / 2):
             return
-    pytest.fail(f"2 threads vs 1 thread, 2 processes vs 1 process: {seen}: is the GIL released?")
+    if all(r_procs >= 0.8 for _, r_procs in seen):
+        # Not even two processes ran clearly faster than one (other jobs hold the cores): no
+        # speed-up can be measured now; test_python_runs_during_generate checks the GIL release
+        # independently of load. Reported as a warning, with the numbers.
+        warnings.warn(f"no parallelism available for a speed-up check (threads, processes): {seen}")
+        return
+    pytest.fail(f"(2 threads / 1 thread, 2 processes / 1 process): {seen}: is the GIL released?")
 
 
 def test_python_runs_during_generate(gen, long_audio):
