@@ -57,7 +57,7 @@ def main():
     ax1.legend(loc="upper right", fontsize=8)
     ax1.set_title(f"Gestures generated from {os.path.basename(args.audio)}")
     ax2.plot(t, height, color="tab:red")
-    ax2.set_ylabel(f"{motion.joint_names[wrist]} height")
+    ax2.set_ylabel(f"{motion.joint_names[wrist]} height (cm)")
     ax2.set_xlabel("time (s)")
     fig.tight_layout()
     fig.savefig(args.out, dpi=100)
