@@ -5,8 +5,7 @@
 
 pybind11_add_module(_transgesture MODULE
   src/module.cpp src/bind_generator.cpp src/bind_motion.cpp)
-# PIC twins of the inference and evaluation modules (see tg_module in src/CMakeLists.txt).
-target_link_libraries(_transgesture PRIVATE tg_infer_pic tg_eval_pic)
+target_link_libraries(_transgesture PRIVATE tg_infer tg_eval)
 set(TG_PY_PKG ${CMAKE_CURRENT_BINARY_DIR}/transgesture)
 set_target_properties(_transgesture PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TG_PY_PKG})
 

@@ -15,27 +15,17 @@ function(tg_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   add_library(tg_${name} STATIC ${sources} ${M_UNPARSED_ARGUMENTS})
   add_library(transgesture::${name} ALIAS tg_${name})
+  # PIC so that the Python extension (a shared object) can link the same libraries;
+  # -fno-semantic-interposition keeps GCC inlining as in non-PIC code.
   set_target_properties(tg_${name} PROPERTIES OUTPUT_NAME transgesture_${name}
-                        EXPORT_NAME ${name})
+                        EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(tg_${name} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
   target_include_directories(tg_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
     $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(tg_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
-  # The Python extension (python/) is a shared object, so it links position-independent
-  # twins tg_NAME_pic of the modules it needs; they build only for it (EXCLUDE_FROM_ALL) and
-  # the libraries above stay non-PIC. -fno-semantic-interposition keeps GCC inlining.
-  if(TG_BUILD_PYTHON)
-    add_library(tg_${name}_pic STATIC EXCLUDE_FROM_ALL ${sources} ${M_UNPARSED_ARGUMENTS})
-    set_target_properties(tg_${name}_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
-    target_compile_options(tg_${name}_pic PRIVATE $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
-    target_include_directories(tg_${name}_pic PUBLIC ${PROJECT_SOURCE_DIR}/include
-                               ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include)
-    list(TRANSFORM M_PUBLIC REPLACE "^tg_([a-z]+)$" "tg_\\1_pic" OUTPUT_VARIABLE pic_public)
-    list(TRANSFORM M_PRIVATE REPLACE "^tg_([a-z]+)$" "tg_\\1_pic" OUTPUT_VARIABLE pic_private)
-    target_link_libraries(tg_${name}_pic PUBLIC ${pic_public} PRIVATE ${pic_private})
-  endif()
 endfunction()
 
 # Header-only libraries that no public header includes: build tree only, never exported.
@@ -68,13 +58,7 @@ tg_module(render PUBLIC tg_motion tg_audio ${EIGEN})
 target_compile_definitions(tg_nn PUBLIC $<BUILD_INTERFACE:EIGEN_USE_BLAS>)
 foreach(m util audio motion model infer nn data train eval render)
   target_compile_definitions(tg_${m} PRIVATE EIGEN_DONT_PARALLELIZE)
-  if(TARGET tg_${m}_pic)
-    target_compile_definitions(tg_${m}_pic PRIVATE EIGEN_DONT_PARALLELIZE)
-  endif()
 endforeach()
-if(TARGET tg_nn_pic)
-  target_compile_definitions(tg_nn_pic PUBLIC EIGEN_USE_BLAS)
-endif()
 
 # The CLI: each subcommand registers itself from its own file in cli/.
 file(GLOB TG_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
