@@ -4,7 +4,7 @@
 # and `cmake --install` puts it in TG_PYTHON_INSTALL_DIR (relative to the prefix).
 
 pybind11_add_module(_transgesture MODULE
-  src/module.cpp src/bind_generator.cpp src/bind_motion.cpp)
+  src/module.cpp src/bind_generator.cpp src/bind_motion.cpp src/bind_metrics.cpp)
 target_link_libraries(_transgesture PRIVATE tg_infer tg_eval)
 set(TG_PY_PKG ${CMAKE_CURRENT_BINARY_DIR}/transgesture)
 set_target_properties(_transgesture PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TG_PY_PKG})

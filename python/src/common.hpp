@@ -65,5 +65,6 @@ inline bool is_path_like(const py::handle& obj) {
 
 void bind_generator(py::module_& m);
 void bind_motion(py::module_& m);
+void bind_metrics(py::module_& m);
 
 }  // namespace tgpy

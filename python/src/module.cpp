@@ -12,4 +12,5 @@ PYBIND11_MODULE(_transgesture, m) {
   m.attr("__version__") = TRANSGESTURE_VERSION;
   tgpy::bind_generator(m);
   tgpy::bind_motion(m);
+  tgpy::bind_metrics(m);
 }

@@ -19,11 +19,17 @@ from ._transgesture import (  # noqa: F401
     Result,
     Stream,
     __version__,
+    average_acceleration,
+    average_jerk,
     evaluate,
+    evaluate_bvh,
+    expmap_stats,
     expmaps,
     format_bvh,
     from_expmaps,
+    hellinger_distance,
     joint_set,
+    joint_speeds,
     mfcc,
     parse_bvh,
     positions,
@@ -32,6 +38,8 @@ from ._transgesture import (  # noqa: F401
 )
 
 __all__ = [
-    "Bvh", "Error", "Generator", "Result", "Stream", "evaluate", "expmaps", "format_bvh",
-    "from_expmaps", "joint_set", "mfcc", "parse_bvh", "positions", "read_bvh", "write_bvh",
+    "Bvh", "Error", "Generator", "Result", "Stream", "average_acceleration", "average_jerk",
+    "evaluate", "evaluate_bvh", "expmap_stats", "expmaps", "format_bvh", "from_expmaps",
+    "hellinger_distance", "joint_set", "joint_speeds", "mfcc", "parse_bvh", "positions",
+    "read_bvh", "write_bvh",
 ]

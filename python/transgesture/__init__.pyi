@@ -153,3 +153,17 @@ def evaluate(pred: PathLike, gt: PathLike, joints: str = "upper-body", bin_width
              fps: float = 30.0, positions_on_joint_set: bool = False) -> Dict[str, Any]:
     """What `transgesture evaluate --json` writes: {"overall", "clips", "unmatched_pred",
     "unmatched_gt", "warnings"} for two BVH files or two folders matched by stem."""
+def evaluate_bvh(pred: Sequence[Bvh], gt: Sequence[Bvh], names: Sequence[str] = (),
+                 joints: str = "upper-body", bin_width: float = 0.05, fps: float = 30.0,
+                 positions_on_joint_set: bool = False) -> Dict[str, Any]:
+    """evaluate() on Bvh objects in memory: pairs pred[i], gt[i] (named names[i] or "i")."""
+def expmap_stats(expmaps: npt.ArrayLike) -> Dict[str, float]:
+    """{"mean", "std"} of exp maps [frames, dims] (radians; std per dim over time, averaged)."""
+def average_jerk(positions: npt.ArrayLike, fps: float) -> float:
+    """Mean |third difference| x fps^3 over frames and joints of positions [frames, 3*joints]."""
+def average_acceleration(positions: npt.ArrayLike, fps: float) -> float:
+    """Mean |second difference| x fps^2 over frames and joints of positions [frames, 3*joints]."""
+def joint_speeds(positions: npt.ArrayLike, fps: float) -> npt.NDArray[np.float64]:
+    """|p[t+1] - p[t]| x fps for every frame step and joint (frame-major), 1-D."""
+def hellinger_distance(a: npt.ArrayLike, b: npt.ArrayLike, bin_width: float = 0.05) -> float:
+    """Hellinger distance of the histograms of two samples (bins of bin_width from 0), in [0, 1]."""
