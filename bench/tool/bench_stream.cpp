@@ -152,28 +152,26 @@ double run_streams(const Options& o, const Generator& gen, const Audio& a, int n
   // T long jobs on T threads: each thread takes one, so they run side by side.
   parallel_for(size_t(T), T, [&](size_t ti) {
     const int t = int(ti);
-    {
-      const int mine = n / T + (t < n % T);
-      std::vector<Stream> ss;
-      for (int i = 0; i < mine; ++i) ss.push_back(gen.CreateStream());
-      std::vector<Stream*> ptrs;
-      for (auto& s : ss) ptrs.push_back(&s);
-      StepBatch ws(gen, std::max(1, mine));
-      std::vector<double> frame(gen.NumChannels());
-      const size_t hop = 16000 / 30;
-      auto tick = [&](int k) {
-        const size_t off = (size_t(k) * hop) % (a.samples.size() - hop);
-        for (auto& s : ss) s.AcceptWaveform(16000, a.samples.data() + off, hop);
-        gen.Step(ptrs, ws);
-        for (auto& s : ss)
-          while (s.GetFrames(1, frame.data())) {
-          }
-      };
-      for (int k = 0; k < 15; ++k) tick(k);  // warm-up: past the first smoothing window
-      const auto s0 = Clock::now();
-      for (int k = 15; k < 15 + ticks; ++k) tick(k);
-      walls[t] = secs(s0);
-    }
+    const int mine = n / T + (t < n % T);
+    std::vector<Stream> ss;
+    for (int i = 0; i < mine; ++i) ss.push_back(gen.CreateStream());
+    std::vector<Stream*> ptrs;
+    for (auto& s : ss) ptrs.push_back(&s);
+    StepBatch ws(gen, std::max(1, mine));
+    std::vector<double> frame(gen.NumChannels());
+    const size_t hop = 16000 / 30;
+    auto tick = [&](int k) {
+      const size_t off = (size_t(k) * hop) % (a.samples.size() - hop);
+      for (auto& s : ss) s.AcceptWaveform(16000, a.samples.data() + off, hop);
+      gen.Step(ptrs, ws);
+      for (auto& s : ss)
+        while (s.GetFrames(1, frame.data())) {
+        }
+    };
+    for (int k = 0; k < 15; ++k) tick(k);  // warm-up: past the first smoothing window
+    const auto s0 = Clock::now();
+    for (int k = 15; k < 15 + ticks; ++k) tick(k);
+    walls[t] = secs(s0);
   });
   for (double w : walls) wall = std::max(wall, w);
   return wall;

@@ -1,11 +1,9 @@
 // `prepare`: features of every take of a GENEA-layout dataset into a cache (see dataset.hpp).
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "data/dataset.hpp"
 #include "transgesture/audio.hpp"

@@ -1,12 +1,8 @@
 // Synthetic corpus: takes from independent seeded streams, written in the GENEA 2022 layout.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <exception>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "data/synth.hpp"
 #include "transgesture/error.hpp"

@@ -6,7 +6,6 @@
 #include <cctype>
 #include <mutex>
 
-
 #include "transgesture/error.hpp"
 #include "util/npy.hpp"
 #include "util/parallel.hpp"

@@ -62,7 +62,6 @@ void packed_step(const PackedModel& m, BatchBuffers& b, int batch);
 struct GeneratorImpl {
   ModelBundle bundle;
   GeneratorOptions options;
-  SavgolConfig savgol;
   PackedModel packed;
   Motion skeleton;                  // skeleton + template frame (root rotations zeroed)
   std::vector<double> template_values;

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 
 #include <Eigen/Core>
 
@@ -232,40 +231,35 @@ size_t PackedModel::bytes() const {
 }
 
 PackedModel pack_model(const ModelBundle& model, Precision p) {
-  std::map<std::string, const float*> by_name;
-  for (const auto& e : Layout::of(model.config).entries) by_name[e.name] = model.weights.data() + e.offset;
-  auto get = [&](const std::string& n) {
-    auto it = by_name.find(n);
-    if (it == by_name.end()) fail("model", "missing parameter '" + n + "'");
-    return it->second;
-  };
+  // The flat weights in the layout's offsets (the same layout the model file was read into).
+  const Layout L = Layout::of(model.config);
+  const float* w = model.weights.data();
   const ModelConfig& c = model.config;
   const int H = c.hidden;
-  auto vec = [&](const std::string& n, int size) { const float* d = get(n); return std::vector<float>(d, d + size); };
-  auto make = [&](const std::string& pfx, int in) {
+  auto vec = [&](size_t off) { return std::vector<float>(w + off, w + off + H); };
+  auto make = [&](const NetOffsets& o, int in) {
     PackedNet n;
     n.in = in;
     n.in_stride = pad8(in);
     n.h = H;
     n.layers = c.gru_layers;
-    n.fc_in = PackedLinear(get(pfx + "fc_in.weight"), get(pfx + "fc_in.bias"), H, in, p);
-    n.fc_out = PackedLinear(get(pfx + "fc_out.weight"), get(pfx + "fc_out.bias"), H, H, p);
-    for (int l = 0; l < c.gru_layers; ++l) {
-      const std::string k = std::to_string(l);
-      n.wih.emplace_back(get(pfx + "gru.weight_ih_l" + k), get(pfx + "gru.bias_ih_l" + k), 3 * H, H, p);
-      n.whh.emplace_back(get(pfx + "gru.weight_hh_l" + k), get(pfx + "gru.bias_hh_l" + k), 3 * H, H, p);
+    n.fc_in = PackedLinear(w + o.fc_in_w, w + o.fc_in_b, H, in, p);
+    n.fc_out = PackedLinear(w + o.fc_out_w, w + o.fc_out_b, H, H, p);
+    for (const NetOffsets::Gru& g : o.gru) {
+      n.wih.emplace_back(w + g.wih, w + g.bih, 3 * H, H, p);
+      n.whh.emplace_back(w + g.whh, w + g.bhh, 3 * H, H, p);
     }
-    n.ln_in_g = vec(pfx + "ln_in.weight", H), n.ln_in_b = vec(pfx + "ln_in.bias", H);
-    n.ln_gru_g = vec(pfx + "ln_gru.weight", H), n.ln_gru_b = vec(pfx + "ln_gru.bias", H);
-    n.ln_out_g = vec(pfx + "ln_out.weight", H), n.ln_out_b = vec(pfx + "ln_out.bias", H);
+    n.ln_in_g = vec(o.ln_in_g), n.ln_in_b = vec(o.ln_in_b);
+    n.ln_gru_g = vec(o.ln_gru_g), n.ln_gru_b = vec(o.ln_gru_b);
+    n.ln_out_g = vec(o.ln_out_g), n.ln_out_b = vec(o.ln_out_b);
     return n;
   };
   PackedModel m;
   m.h = H;
   m.d = c.output_dim;
-  m.enc = make("enc.", c.input_dim);
-  m.pre = make("pre.", c.output_dim);
-  m.joint = PackedLinear(get("joint.weight"), get("joint.bias"), c.output_dim, H, p);
+  m.enc = make(L.enc, c.input_dim);
+  m.pre = make(L.pre, c.output_dim);
+  m.joint = PackedLinear(w + L.joint_w, w + L.joint_b, c.output_dim, H, p);
   return m;
 }
 

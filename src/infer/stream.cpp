@@ -65,15 +65,15 @@ void FrameQueue::grow() {
 }
 
 StreamBuffers::StreamBuffers(const GeneratorImpl& g)
-    : mfcc(g.bundle.mfcc), savgol(g.d, g.savgol) {
+    : mfcc(g.bundle.mfcc), savgol(g.d, SavgolConfig{g.options.smoothing_window, g.options.smoothing_order}) {
   const ModelConfig& c = g.bundle.config;
   h_enc.assign(size_t(c.gru_layers) * c.hidden, 0.f);
   h_pre.assign(size_t(c.gru_layers) * c.hidden, 0.f);
   y_prev.assign(g.d, 0.f);
-  ring = g.savgol.window + 1;
+  ring = g.options.smoothing_window + 1;
   raw_ring.assign(size_t(ring) * g.d, 0.f);
   den.assign(g.d, 0.0);
-  smooth.assign(size_t(g.savgol.window) * g.d, 0.0);
+  smooth.assign(size_t(g.options.smoothing_window) * g.d, 0.0);
   last_bvh = g.template_values;
   queue.init(g.channels, g.d, 64);
 }
@@ -86,7 +86,6 @@ GeneratorImpl make_impl(ModelBundle bundle, const GeneratorOptions& options) {
   GeneratorImpl g;
   g.bundle = std::move(bundle);
   g.options = options;
-  g.savgol = SavgolConfig{options.smoothing_window, options.smoothing_order};
   g.packed = pack_model(g.bundle, options.precision);
   g.skeleton = parse_bvh(g.bundle.skeleton_bvh, "model skeleton_bvh");
   if (g.skeleton.num_frames < 1) fail("model skeleton_bvh", "has no template frame");
@@ -192,7 +191,7 @@ double Generator::FrameRate() const { return impl_->bundle.fps; }
 int Generator::SampleRate() const { return impl_->bundle.mfcc.sample_rate; }
 int Generator::FeatureLookahead() const { return impl_->bundle.mfcc.LookAhead(); }
 int Generator::SmoothingLookahead() const {
-  return impl_->options.smoothing ? (impl_->savgol.window - 1) / 2 : 0;
+  return impl_->options.smoothing ? (impl_->options.smoothing_window - 1) / 2 : 0;
 }
 double Generator::LookaheadSeconds() const {
   return double(FeatureLookahead()) / SampleRate() + SmoothingLookahead() / FrameRate();

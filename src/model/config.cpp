@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "transgesture/error.hpp"
+#include "util/random.hpp"
 
 namespace transgesture {
 
@@ -44,11 +45,6 @@ void from_json(const nlohmann::json& j, ModelConfig& c) {
   get("gru_layers", c.gru_layers);
   c.Validate();
 }
-
-namespace {
-// Uniform [0,1) from 53 random bits: the same on every platform (unlike std distributions).
-double uniform01(std::mt19937_64& rng) { return double(rng() >> 11) * 0x1.0p-53; }
-}  // namespace
 
 namespace detail {
 

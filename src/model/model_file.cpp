@@ -29,16 +29,6 @@ json metadata_json(const SafeTensors& st, const std::string& key) {
   }
 }
 
-// Parameters the architecture needs; checked against the file before allocating, so a
-// corrupt architecture cannot request gigabytes.
-size_t expected_params(const ModelConfig& c) {
-  const size_t h = c.hidden;
-  auto net = [&](size_t in) {
-    return h * in + h + 2 * h + c.gru_layers * (6 * h * h + 6 * h) + 2 * h + h * h + h + 2 * h;
-  };
-  return net(c.input_dim) + net(c.output_dim) + c.output_dim * h + c.output_dim;
-}
-
 size_t float_elements(const SafeTensors& st) {
   size_t n = 0;
   for (const auto& [name, t] : st.tensors) n += t.bytes.size() / dtype_size(t.dtype);
@@ -104,9 +94,9 @@ std::string tensor_checksum(const SafeTensors& st) {
 void ModelBundle::Validate() const {
   const ModelConfig& c = config;
   c.Validate();
-  if (weights.size() != detail::Layout::of(c).total)
+  if (const size_t needed = detail::Layout::of(c).total; weights.size() != needed)
     fail("model.weights", std::to_string(weights.size()) + " values, the architecture needs " +
-                              std::to_string(detail::Layout::of(c).total));
+                              std::to_string(needed));
   mfcc.Validate();
   if (mfcc.n_mfcc != c.input_dim) fail("model.mfcc.n_mfcc", "is " + std::to_string(mfcc.n_mfcc) + " but the network takes " + std::to_string(c.input_dim));
   if (static_cast<int>(input_mean.size()) != c.input_dim || input_std.size() != input_mean.size())
@@ -172,15 +162,21 @@ ModelBundle model_from_safetensors(const SafeTensors& st) {
   } catch (const Error& e) {
     fail(st.source, std::string("metadata 'architecture': ") + e.what());
   }
-  if (expected_params(cfg) > float_elements(st))
-    fail(st.source, "the architecture in its metadata needs " + std::to_string(expected_params(cfg)) +
-                        " parameters but the file holds only " + std::to_string(float_elements(st)) + " values");
+  // Checked against the file before allocating, so a corrupt architecture cannot request
+  // gigabytes.
+  const size_t needed = detail::Layout::of(cfg).total, held = float_elements(st);
+  if (needed > held)
+    fail(st.source, "the architecture in its metadata needs " + std::to_string(needed) +
+                        " parameters but the file holds only " + std::to_string(held) + " values");
   ModelBundle m(cfg);
   take_weights(st, cfg, m.weights.data());
   // After the structural checks, which name a missing or misshapen tensor more precisely.
-  if (st.metadata.count("checksum") && st.metadata.at("checksum") != tensor_checksum(st))
-    fail(st.source, "checksum mismatch: the tensor data is corrupt (metadata 'checksum' " +
-                        st.metadata.at("checksum") + ", data " + tensor_checksum(st) + ")");
+  if (const auto it = st.metadata.find("checksum"); it != st.metadata.end()) {
+    const std::string data = tensor_checksum(st);
+    if (it->second != data)
+      fail(st.source, "checksum mismatch: the tensor data is corrupt (metadata 'checksum' " + it->second +
+                          ", data " + data + ")");
+  }
   try {
     m.mfcc = metadata_json(st, "mfcc").get<MfccConfig>();
     m.fps = metadata_json(st, "fps").get<double>();

@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "transgesture/error.hpp"
-#include "util/fileio.hpp"
 
 namespace transgesture {
 

@@ -4,6 +4,7 @@
 
 #include "train/network_impl.hpp"
 #include "transgesture/error.hpp"
+#include "util/random.hpp"
 
 namespace transgesture {
 
@@ -22,11 +23,6 @@ std::string to_string(Feedback f) {
   }
   return "?";
 }
-
-namespace {
-// Uniform [0,1) from 53 random bits: the same on every platform (unlike std distributions).
-double uniform01(std::mt19937_64& rng) { return double(rng() >> 11) * 0x1.0p-53; }
-}  // namespace
 
 std::vector<uint8_t> make_feedback_mask(Feedback f, int batch, int steps, double p,
                                         std::mt19937_64& rng) {

@@ -17,18 +17,14 @@ int default_threads(int requested) {
   return int(std::max(1u, std::thread::hardware_concurrency()));
 }
 
-int workers_for(size_t n, int threads) {
-  return int(std::max<size_t>(1, std::min<size_t>(n, size_t(default_threads(threads)))));
-}
-
-void parallel_for_workers(size_t n, int threads, const std::function<void(size_t, int)>& fn) {
+void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn) {
   std::atomic<size_t> next{0};
   std::exception_ptr error;
   std::mutex mu;
-  auto worker = [&](int w) {
+  auto worker = [&] {
     for (size_t i; (i = next.fetch_add(1)) < n;) {
       try {
-        fn(i, w);
+        fn(i);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
         if (!error) error = std::current_exception();
@@ -36,17 +32,13 @@ void parallel_for_workers(size_t n, int threads, const std::function<void(size_t
       }
     }
   };
-  const int t = workers_for(n, threads);
+  const size_t t = std::max<size_t>(1, std::min<size_t>(n, size_t(default_threads(threads))));
   std::vector<std::thread> pool;
   pool.reserve(t - 1);
-  for (int k = 1; k < t; ++k) pool.emplace_back(worker, k);
-  worker(0);
+  for (size_t k = 1; k < t; ++k) pool.emplace_back(worker);
+  worker();
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
-}
-
-void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn) {
-  parallel_for_workers(n, threads, [&](size_t i, int) { fn(i); });
 }
 
 }  // namespace transgesture

@@ -15,7 +15,4 @@ int default_threads(int requested = 0);
 // running finish, then it is rethrown in the caller. Returns after every thread has joined.
 void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn);
 
-// The same with fn(i, worker), worker in [0, threads): for per-thread scratch.
-void parallel_for_workers(size_t n, int threads, const std::function<void(size_t, int)>& fn);
-
 }  // namespace transgesture

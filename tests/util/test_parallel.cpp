@@ -29,20 +29,6 @@ TEST(Parallel, EveryIndexRunsOnceOnAtMostTheThreadsAsked) {
   }
 }
 
-TEST(Parallel, WorkerIndicesAreDistinctPerThread) {
-  std::vector<std::thread::id> owner(4);
-  std::mutex mu;
-  bool clash = false;
-  parallel_for_workers(400, 4, [&](size_t, int w) {
-    ASSERT_GE(w, 0);
-    ASSERT_LT(w, 4);
-    std::lock_guard<std::mutex> lock(mu);
-    if (owner[w] == std::thread::id()) owner[w] = std::this_thread::get_id();
-    clash |= owner[w] != std::this_thread::get_id();
-  });
-  EXPECT_FALSE(clash);
-}
-
 // An exception from any call, on any thread (the caller's or another), reaches the caller,
 // stops the handing out of work, and nothing hangs.
 TEST(Parallel, AnExceptionFromAnyWorkerReachesTheCaller) {
