@@ -4,6 +4,9 @@
 #include <string>
 
 #include "data/synth.hpp"
+#include "data/synth_skeleton.hpp"
+#include "motion/genea.hpp"
+#include "transgesture/error.hpp"
 #include "registry.hpp"
 
 namespace {
@@ -11,6 +14,7 @@ transgesture::cli::Register reg([](CLI::App& app) {
   auto cfg = std::make_shared<transgesture::SynthConfig>();
   auto out = std::make_shared<std::string>();
   auto quiet = std::make_shared<bool>(false);
+  auto skeleton = std::make_shared<std::string>();
   CLI::App* c = app.add_subcommand("synth", "Write a synthetic speech-and-gesture corpus (GENEA 2022 layout)");
   c->add_option("--out", *out, "Output directory (created)")->required();
   c->add_option("--seed", cfg->seed, "Random seed; the same seed gives the same bytes")->capture_default_str();
@@ -21,8 +25,21 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--speakers", cfg->num_speakers, "Number of synthetic speakers")->capture_default_str();
   c->add_option("--threads", cfg->threads, "Takes rendered in parallel (0 = all cores)")->capture_default_str();
   c->add_flag("--quiet", *quiet, "No progress output");
-  c->callback([cfg, out, quiet] {
+  c->add_option("--skeleton", *skeleton,
+                "Write the motion on this BVH's skeleton (GENEA, Mixamo-, CMU- or Biovision-style), in its "
+                "channel order and frame rate")
+      ->check(CLI::ExistingFile);
+  c->callback([cfg, out, quiet, skeleton] {
+    std::unique_ptr<transgesture::Motion> target;
+    if (!skeleton->empty()) {
+      target = std::make_unique<transgesture::Motion>(transgesture::read_bvh(*skeleton));
+      cfg->fps = target->FrameRate();  // the gestures are made at the target's rate
+      if (!(cfg->fps >= 10 && cfg->fps <= 240))
+        transgesture::fail(*skeleton, "frame rate " + std::to_string(cfg->fps) + " fps is outside synth's 10..240");
+      transgesture::Retargeter check(transgesture::genea2022_rest_motion().skeleton, *target);  // fail before writing
+    }
     transgesture::write_synth_corpus(*out, *cfg, !*quiet);
+    if (target) transgesture::retarget_corpus(*out, *target, cfg->threads);
     if (!*quiet)
       std::fprintf(stderr, "synth: wrote %d trn, %d val, %d tst takes to %s\n", cfg->trn_takes, cfg->val_takes,
                    cfg->tst_takes, out->c_str());

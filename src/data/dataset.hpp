@@ -11,6 +11,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,8 +39,14 @@ struct DatasetLayout {
 DatasetLayout scan_dataset(const std::filesystem::path& dir);
 
 struct PrepareConfig {
-  std::filesystem::path data;  // GENEA-layout root
+  std::filesystem::path data;  // dataset root
   std::filesystem::path out;   // cache directory
+  // Layout (genea | beat | zeggs | flat, empty = detect) and, for layouts without a split,
+  // a "stem,set" file or a seeded validation fraction (0.1 when unset). data/layouts.hpp.
+  std::string layout;
+  std::filesystem::path split_file;
+  std::optional<double> val_fraction;
+  uint64_t split_seed = 0;
   std::string joints = "upper-body";  // joint set name or file
   double fps = 30.0;
   MfccConfig mfcc;             // exact 30 fps framing by default
@@ -51,6 +58,7 @@ struct PrepareConfig {
 struct PrepareReport {
   int computed = 0, reused = 0, skipped = 0;
   std::vector<std::string> problems;  // one line per reported take or file
+  std::vector<std::string> info;      // the layout detected, the skeleton family
 };
 
 // Extracts features of every take (MFCC for all, exp maps for trn/val), computes the

@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "data/dataset.hpp"
+#include "data/layouts.hpp"
+#include "motion/joint_sets.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
@@ -41,21 +43,12 @@ std::string take_key(const DatasetTake& t, const json& settings) {
   return hex;
 }
 
-// Joint names and channels must match the reference skeleton exactly.
-bool same_hierarchy(const Skeleton& a, const Skeleton& b) {
-  if (a.joints.size() != b.joints.size()) return false;
-  for (size_t i = 0; i < a.joints.size(); ++i)
-    if (a.joints[i].name != b.joints[i].name || a.joints[i].channels != b.joints[i].channels ||
-        a.joints[i].parent != b.joints[i].parent)
-      return false;
-  return true;
-}
-
 struct Shared {
   const PrepareConfig& config;
   const json& settings;
   std::map<std::string, CacheTake> previous;  // by split/name
   Motion reference;                           // first trn take: skeleton of the cache
+  std::string reference_path;
   std::vector<int> joints;
   std::mutex mu;
   std::vector<std::string> problems;
@@ -70,8 +63,8 @@ CacheTake compute_take(const DatasetTake& t, Shared& s, const std::string& key) 
   std::vector<float> motion;
   if (!t.bvh.empty()) {
     Motion m = resample_motion(read_bvh(t.bvh), s.config.fps);
-    if (!same_hierarchy(m.skeleton, s.reference.skeleton))
-      fail(t.bvh.string(), "skeleton differs from the first training take's");
+    if (const std::string d = skeleton_difference(m.skeleton, s.reference.skeleton); !d.empty())
+      fail(t.bvh.string(), "skeleton differs from the first take's (" + s.reference_path + "): " + d);
     const FrameMatrix y = motion_expmaps(m, s.joints);
     if (std::abs(frames - m.num_frames) > static_cast<int64_t>(std::lround(s.config.fps))) {
       std::lock_guard<std::mutex> lock(s.mu);
@@ -170,6 +163,17 @@ Motion template_pose(const Motion& reference, const std::vector<CacheTake>& take
   return t;
 }
 
+std::string skeleton_note(const Skeleton& sk, const std::string& set, size_t joints, const std::string& from) {
+  std::string family = "joints from a file";
+  try {
+    const SkeletonRoles r = skeleton_roles(sk);
+    family = r.family + " skeleton" + (r.prefix.empty() ? "" : " (prefix '" + r.prefix + "')");
+  } catch (const Error&) {
+    // Not a known family: fine when the joints come from a file.
+  }
+  return "skeleton of " + from + ": " + family + "; " + set + " = " + std::to_string(joints) + " joints";
+}
+
 json take_json(const CacheTake& t) {
   json j = {{"split", t.split}, {"name", t.name}, {"frames", t.frames}, {"key", t.key}};
   if (!t.channel_mean.empty()) j["channel_mean"] = t.channel_mean;
@@ -180,19 +184,22 @@ json take_json(const CacheTake& t) {
 
 PrepareReport prepare_dataset(const PrepareConfig& config) {
   config.Validate();
-  const DatasetLayout layout = scan_dataset(config.data);
+  const LayoutScan scan = scan_layout(config.data, {config.layout, config.split_file, config.val_fraction, config.split_seed});
+  const DatasetLayout& layout = scan.layout;
   PrepareReport report;
   report.problems = layout.problems;
+  report.info.push_back(scan.detection);
   for (const char* split : {"trn", "val", "tst"}) fs::create_directories(config.out / split);
 
   json mfcc_json = config.mfcc;
   const json settings = {{"mfcc", mfcc_json}, {"fps", config.fps}, {"joints", config.joints}};
-  Shared s{config, settings, previous_takes(config.out), {}, {}, {}, {}};
+  Shared s{config, settings, previous_takes(config.out), {}, {}, {}, {}, {}};
   // The first readable training take defines the skeleton and the joint indices.
   for (const auto& t : layout.takes) {
     if (t.split != "trn") continue;
     try {
       s.reference = read_bvh(t.bvh);
+      s.reference_path = t.bvh.string();
       break;
     } catch (const Error& e) {
       report.problems.push_back(std::string(e.what()) + "; take skipped");
@@ -200,6 +207,7 @@ PrepareReport prepare_dataset(const PrepareConfig& config) {
   }
   if (s.reference.skeleton.joints.empty()) fail(config.data.string(), "no readable training BVH");
   s.joints = resolve_joint_set(s.reference.skeleton, config.joints);
+  report.info.push_back(skeleton_note(s.reference.skeleton, config.joints, s.joints.size(), s.reference_path));
 
   std::vector<CacheTake> results(layout.takes.size());
   std::vector<char> ok(layout.takes.size(), 0), reused(layout.takes.size(), 0);
@@ -240,11 +248,13 @@ PrepareReport prepare_dataset(const PrepareConfig& config) {
 
   const Stats st = trn_stats(cache);
   json index = {{"version", 1}, {"fps", config.fps}, {"mfcc", mfcc_json}, {"joints", cache.joints},
-                {"joint_set", config.joints}, {"source", fs::absolute(config.data).string()}};
+                {"joint_set", config.joints}, {"source", fs::absolute(config.data).string()},
+                {"layout", scan.name}, {"split", scan.split}};
   index["stats"] = {{"input", {{"mean", st.in_mean}, {"std", st.in_std}}}, {"output", st.out.to_json()}};
   index["skeleton_bvh"] = format_bvh(template_pose(s.reference, cache.takes, config.fps));
   index["takes"] = json::array();
   for (const auto& t : cache.takes) index["takes"].push_back(take_json(t));
+  write_file_atomic(config.out / "split.csv", split_csv(layout));  // --split-file reproduces the split
   write_file_atomic(config.out / "index.json", index.dump(1));
   return report;
 }

@@ -1,6 +1,8 @@
 // Skeleton queries, forward kinematics and joint sets.
 #include "motion/skeleton.hpp"
 
+#include "motion/joint_sets.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <sstream>
@@ -177,8 +179,17 @@ std::vector<int> resolve_joint_set(const Skeleton& skeleton, const std::string& 
     return idx;
   }
   const auto& known = joint_set_names();
-  if (std::find(known.begin(), known.end(), spec) != known.end())
-    return resolve_joint_names(skeleton, named_joint_set(spec), "joint set " + spec);
+  if (std::find(known.begin(), known.end(), spec) != known.end()) {
+    std::vector<int> idx;
+    try {
+      idx = family_joint_set(skeleton, spec);  // by the skeleton's family (joint_sets.hpp)
+    } catch (const Error& e) {
+      fail("joint set " + spec, e.what());
+    }
+    std::vector<std::string> names;
+    for (int i : idx) names.push_back(skeleton.joints[i].name);
+    return resolve_joint_names(skeleton, names, "joint set " + spec);
+  }
   if (!std::filesystem::is_regular_file(spec))
     fail("joint set '" + spec + "'", "neither a named set (upper-body, upper-body-fingers, full-body, all) "
                 "nor a readable file");

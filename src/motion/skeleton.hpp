@@ -52,9 +52,10 @@ class ForwardKinematics {
 FrameMatrix joint_positions(const Motion& motion);
 
 // Named joint sets: "upper-body" (default, the paper's 18 joints), "upper-body-fingers",
-// "full-body", "all" (every joint that is not an end site, in file order).
+// "full-body", "all" (every joint that is not an end site, in file order). The first three
+// resolve by skeleton family (GENEA 2022, Mixamo-, CMU-, Biovision-style: joint_sets.hpp).
 const std::vector<std::string>& joint_set_names();
-// The joint names of a named set other than "all"; throws Error for unknown names.
+// The GENEA 2022 joint names of a named set other than "all"; throws Error for unknown names.
 const std::vector<std::string>& named_joint_set(const std::string& name);
 
 // Resolves a set name or a file with one joint name per line (blank lines and lines

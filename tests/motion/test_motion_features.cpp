@@ -234,9 +234,11 @@ TEST(MotionFeaturesCli, FeaturesMotionWritesExpmaps) {
   // --fps halves the frames (30 -> 15 fps: every 2nd frame), --joints all gives 83 joints.
   ASSERT_EQ(run_cli("features motion " + bvh.string() + " --out " + out.string() + " --fps 15 --joints all"), 0);
   EXPECT_EQ(read_npy(out).shape, (std::vector<size_t>{4, 3 * 83}));
-  // Unknown joint set and a skeleton without the GENEA names fail with exit code != 0.
+  // An unknown joint set fails with exit code != 0; the walk's Mixamo-style names resolve
+  // upper-body to its 10 joints (joint_sets.hpp).
   EXPECT_NE(run_cli("features motion " + bvh.string() + " --out " + out.string() + " --joints nope"), 0);
-  EXPECT_NE(run_cli("features motion " + kData + "/walk_120fps.bvh --out " + out.string()), 0);
+  ASSERT_EQ(run_cli("features motion " + kData + "/walk_120fps.bvh --out " + out.string()), 0);
+  EXPECT_EQ(read_npy(out).shape, (std::vector<size_t>{1064, 3 * 10}));
   std::filesystem::remove(bvh);
   std::filesystem::remove(out);
 }

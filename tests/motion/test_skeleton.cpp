@@ -142,9 +142,10 @@ TEST(Skeleton, JointSetErrors) {
   const fs::path empty = write_temp("empty.txt", "# nothing\n");
   EXPECT_NE(error_of(s, empty.string()).find("empty"), std::string::npos);
   EXPECT_NE(error_of(s, "upper-bdy").find("neither a named set"), std::string::npos);
-  // The walk capture has different names: upper-body does not apply.
-  const Skeleton w = read_bvh(kData + "/walk_120fps.bvh").skeleton;
-  EXPECT_NE(error_of(w, "upper-body").find("no joint named 'b_spine0'"), std::string::npos);
+  // A GENEA skeleton with a required joint renamed: the message names it.
+  Skeleton g = s;
+  g.joints[g.Require("b_l_forearm")].name = "b_l_forarm";
+  EXPECT_NE(error_of(g, "upper-body").find("no joint named 'b_l_forearm'"), std::string::npos) << error_of(g, "upper-body");
   for (const fs::path& p : {typo, sub, dup, nub, empty}) fs::remove(p);
 }
 
