@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <sys/wait.h>
 
 #include "data/dataset.hpp"
 #include "motion/motion_features.hpp"
@@ -133,4 +134,32 @@ TEST(PipelineSkeletons, ThirtyFpsModelFromSixtyAndOneTwentyFpsCaptures) {
   const Motion gen = read_bvh(root / "gen.bvh");
   EXPECT_NEAR(gen.FrameRate(), 30, 1e-9);
   expect_same_skeleton(gen.skeleton, sk.skeleton);
+}
+
+TEST(PipelineSkeletons, CommandLineErrors) {
+  const fs::path root = fresh_dir("errors");
+  auto status = [](const std::string& args) {
+    const int rc = cli(args);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  // synth --skeleton with an unknown skeleton fails before writing anything.
+  Motion odd = read_bvh(kData + "/mixamo_zyx.bvh");
+  for (Joint& j : odd.skeleton.joints) j.name = "bone" + std::to_string(&j - odd.skeleton.joints.data());
+  write_bvh(root / "odd.bvh", odd);
+  EXPECT_EQ(status("synth --out " + (root / "s").string() + " --skeleton " + (root / "odd.bvh").string() + " --quiet"), 1);
+  EXPECT_FALSE(fs::exists(root / "s"));
+  // prepare: an unknown layout and a missing split file are usage errors; a split for the
+  // GENEA layout, or a folder of takes on the unknown skeleton, runtime errors.
+  ASSERT_EQ(cli("synth --out " + (root / "g").string() + " --trn 1 --val 0 --tst 0 --minutes 0.05 --quiet"), 0);
+  const std::string cache = " --out " + (root / "c").string();
+  EXPECT_EQ(status("prepare --data " + (root / "g").string() + cache + " --layout trinity"), 2);
+  EXPECT_EQ(status("prepare --data " + (root / "g").string() + cache + " --split-file " + (root / "no.csv").string()), 2);
+  EXPECT_EQ(status("prepare --data " + (root / "g").string() + cache + " --val-fraction 0.2"), 1);
+  fs::create_directories(root / "flat");
+  fs::copy_file(root / "g/trn/wav/trn_2022_v1_000.wav", root / "flat/a.wav");
+  fs::copy_file(root / "odd.bvh", root / "flat/a.bvh");
+  std::string out;
+  EXPECT_NE(cli("prepare --data " + (root / "flat").string() + cache, &out), 0);
+  EXPECT_NE(out.find("not a known skeleton family"), std::string::npos) << out;
+  EXPECT_NE(out.find("--joints FILE"), std::string::npos) << out;
 }
