@@ -38,14 +38,17 @@ struct Files {
 
 Files collect(const fs::path& root, std::vector<std::string>& problems) {
   std::vector<fs::path> paths;
-  for (const auto& e : fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied)) {
-    const std::string ext = lower(e.path().extension().string());
-    if (e.is_regular_file() && (ext == ".wav" || ext == ".bvh")) paths.push_back(e.path());
+  // Speaker folders are often symlinks; the depth limit keeps a symlink loop finite.
+  constexpr auto opts = fs::directory_options::skip_permission_denied | fs::directory_options::follow_directory_symlink;
+  for (auto it = fs::recursive_directory_iterator(root, opts); it != fs::recursive_directory_iterator(); ++it) {
+    if (it.depth() >= 8) it.disable_recursion_pending();
+    const std::string ext = lower(it->path().extension().string());
+    if (it->is_regular_file() && (ext == ".wav" || ext == ".bvh")) paths.push_back(it->path());
   }
   std::sort(paths.begin(), paths.end());
   Files f;
   for (const fs::path& p : paths) {
-    const fs::path rel = fs::relative(p, root);
+    const fs::path rel = p.lexically_relative(root);  // not fs::relative: it resolves symlinked folders
     const std::string group = rel.has_parent_path() ? rel.begin()->string() : "";
     if (group.empty()) ++f.in_root;
     auto& by_stem = lower(p.extension().string()) == ".wav" ? f.wav : f.bvh;
@@ -112,7 +115,9 @@ std::string trim(const std::string& s) {
 
 // stem -> set from "stem,set" lines; a first line "stem,set" (or name,split) is a header.
 std::map<std::string, std::string> read_split_file(const fs::path& path) {
-  std::istringstream in(read_file(path));
+  std::string text = read_file(path);
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte order mark (spreadsheet exports)
+  std::istringstream in(text);
   std::map<std::string, std::string> out;
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {

@@ -88,8 +88,12 @@ TEST(Layouts, BeatSpeakerFoldersWithAnnotations) {
   put(d, 3, "2/2_scott_0_1_1");
   put(d, 4, "2/2_scott_0_2_2");
   put(d, 5, "2/2_scott_0_9_9", true, false);  // audio without motion
+  fs::remove_all(d / "../beat_speaker2");
   for (const char* a : {"1/1_wayne_0_1_1.json", "1/1_wayne_0_1_1.TextGrid", "2/2_scott_0_1_1.txt", "2/2_scott_0_1_1.csv"})
     write_file_atomic(d / a, std::string("annotation"));
+  // Speaker 2 lives elsewhere, linked in (as datasets on shared disks often are).
+  fs::rename(d / "2", d / "../beat_speaker2");
+  fs::create_directory_symlink(fs::absolute(d / "../beat_speaker2"), d / "2");
   LayoutOptions o;
   o.val_fraction = 0.4;
   o.seed = 11;
@@ -155,7 +159,7 @@ TEST(Layouts, SplitFileAndItsErrors) {
   for (int i = 0; i < 4; ++i) put(d, i, "Recording_00" + std::to_string(i + 1));
   LayoutOptions o;
   o.split_file = d / "split.csv";
-  write_file_atomic(o.split_file, std::string("stem,set\r\nRecording_001,trn\nRecording_002, train\n# note\n\n"
+  write_file_atomic(o.split_file, std::string("\xEF\xBB\xBFstem,set\r\nRecording_001,trn\nRecording_002, train\n# note\n\n"
                                               "Recording_003,validation\nRecording_009,trn\n"));
   const LayoutScan s = scan_layout(d, o);
   EXPECT_EQ(split_of(s.layout), (std::map<std::string, std::string>{
