@@ -5,6 +5,7 @@
 #include <string>
 
 #include "eval/metrics.hpp"
+#include "fgd/field_report.hpp"
 #include "registry.hpp"
 #include "util/fileio.hpp"
 
@@ -13,14 +14,25 @@ namespace {
 struct Args {
   std::string pred, gt, json;
   transgesture::EvalConfig config;
+  transgesture::fgd::FieldOptions field;  // --fgd / --audio / --baselines
+  bool any_field() const { return !field.extractor.empty() || !field.audio.empty() || field.baselines; }
 };
 
 void run(const Args& a) {
   const transgesture::EvalReport rep = transgesture::evaluate_paths(a.pred, a.gt, a.config);
   for (const std::string& w : rep.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::fputs(rep.table().c_str(), stdout);
+  nlohmann::json j = rep.to_json();
+  if (a.any_field()) {
+    transgesture::fgd::FieldOptions f = a.field;
+    f.joints = a.config.joints;
+    const transgesture::fgd::FieldReport fr = transgesture::fgd::field_report_paths(a.pred, a.gt, f);
+    for (const std::string& w : fr.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    std::fputs(("\n" + fr.table()).c_str(), stdout);
+    j["field"] = fr.to_json();
+  }
   if (!a.json.empty()) {
-    transgesture::write_file_atomic(a.json, rep.to_json().dump(2) + "\n");
+    transgesture::write_file_atomic(a.json, j.dump(2) + "\n");
     std::printf("wrote %s\n", a.json.c_str());
   }
 }
@@ -36,6 +48,9 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--bin-width", a->config.bin_width, "Speed histogram bin width in cm/s (default 0.05)");
   c->add_flag("--positions-on-joint-set", a->config.positions_on_joint_set,
               "Position measures on the joint set only (default: every joint that is not an end site)");
+  c->add_option("--fgd", a->field.extractor, "FGD extractor (fgd train): adds FGD on its features and on raw positions");
+  c->add_option("--audio", a->field.audio, "Folder of <stem>.wav for beat consistency (default: GT/../wav when --fgd/--baselines)");
+  c->add_flag("--baselines", a->field.baselines, "Also score the baselines: mean pose, shifted and mismatched ground truth");
   c->callback([a] { run(*a); });
 });
 

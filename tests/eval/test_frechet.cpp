@@ -61,8 +61,10 @@ TEST(Frechet, Properties) {
 TEST(Frechet, RoutesAgreeWithFewerSamplesThanDimensions) {
   std::mt19937_64 rng(8);
   const tg::FrameMatrix a = randn(30, 60, rng), b = randn(25, 60, rng) * 1.5;
+  // Rank-deficient covariances: the covariance route takes square roots of ~30 eigenvalues
+  // that are 0 up to rounding (each ~1e-7 after the root), so agreement is ~1e-8 relative.
   const double cov = tg::frechet_distance(a, b, tg::FrechetRoute::kCovariance);
-  EXPECT_NEAR(tg::frechet_distance(a, b, tg::FrechetRoute::kSamples), cov, 1e-9 * cov);
+  EXPECT_NEAR(tg::frechet_distance(a, b, tg::FrechetRoute::kSamples), cov, 1e-7 * cov);
 }
 
 TEST(Frechet, RejectsBadInput) {

@@ -79,7 +79,8 @@ TEST(EmbeddingNet, MatchesPyTorch) {
   transgesture::nn::AdamConfig adam{5e-4, 0.5, 0.999, 1e-8};
   transgesture::nn::AdamState st;
   transgesture::nn::adam_step(adam, st, net.params.size(), net.params.data(), net.grads.data());
-  expect_close(net.params, golden("net_adam"), 1e-9, "after Adam");
+  // Our Adam keeps its moments in float (as in training), hence a looser tolerance.
+  expect_close(net.params, golden("net_adam"), 1e-8, "after Adam");
 }
 
 TEST(EmbeddingNet, FiniteDifferences) {
