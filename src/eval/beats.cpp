@@ -45,17 +45,45 @@ double beat_alignment(const std::vector<double>& audio, const std::vector<double
   return sum / static_cast<double>(audio.size());
 }
 
-double beat_consistency(const FrameMatrix& p, double fps, const std::vector<double>& audio, const BeatConfig& c) {
+std::vector<double> joint_speed(const FrameMatrix& p, Eigen::Index j, double fps) {
+  const Eigen::Index n = p.rows();
+  std::vector<double> v(n, 0.0);
+  if (n < 2) return v;
+  auto at = [&](Eigen::Index t) { return p.block<1, 3>(t, 3 * j); };
+  v[0] = (at(1) - at(0)).norm() * fps;
+  v[n - 1] = (at(n - 1) - at(n - 2)).norm() * fps;
+  for (Eigen::Index t = 1; t + 1 < n; ++t) v[t] = (at(t + 1) - at(t - 1)).norm() * fps / 2;
+  return v;
+}
+
+std::vector<double> mean_joint_speeds(const std::vector<FrameMatrix>& clips, double fps) {
+  if (clips.empty()) fail("beat consistency", "no clips");
+  const Eigen::Index joints = clips[0].cols() / 3;
+  std::vector<double> sum(joints, 0.0);
+  double n = 0;
+  for (const FrameMatrix& c : clips) {
+    for (Eigen::Index j = 0; j < joints; ++j)
+      for (double s : joint_speed(c, j, fps)) sum[j] += s;
+    n += static_cast<double>(c.rows());
+  }
+  for (double& s : sum) s /= n;
+  return sum;
+}
+
+double beat_consistency(const FrameMatrix& p, double fps, const std::vector<double>& audio, const BeatConfig& c,
+                        const std::vector<double>* ref_speed) {
   c.Validate();
   const Eigen::Index joints = p.cols() / 3;
   if (joints < 1 || p.rows() < 3) fail("beat consistency", "need at least 3 frames of at least one joint");
+  const std::vector<double> own = ref_speed ? std::vector<double>{} : mean_joint_speeds({p}, fps);
+  const std::vector<double>& ref = ref_speed ? *ref_speed : own;
+  if (static_cast<Eigen::Index>(ref.size()) != joints) fail("beat consistency", "reference speeds do not fit the joints");
   double total = 0;
-  std::vector<double> speed(p.rows() - 1), times;
+  std::vector<double> times;
   for (Eigen::Index j = 0; j < joints; ++j) {
-    for (Eigen::Index t = 0; t + 1 < p.rows(); ++t)
-      speed[t] = (p.block<1, 3>(t + 1, 3 * j) - p.block<1, 3>(t, 3 * j)).norm() * fps;
+    const std::vector<double> speed = joint_speed(p, j, fps);
     times.clear();
-    for (int64_t t : speed_minima(speed, c.order, c.threshold)) times.push_back(static_cast<double>(t + 1) / fps);
+    for (int64_t t : speed_minima(speed, c.order, c.threshold * ref[j])) times.push_back(static_cast<double>(t) / fps);
     total += beat_alignment(audio, times, c.sigma);
   }
   return total / static_cast<double>(joints);

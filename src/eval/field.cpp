@@ -53,13 +53,14 @@ FieldRow field_row(const MotionSet& set, const std::vector<FrameMatrix>& gt,
   for (const FrameMatrix& c : set.clips) total += c.rows();
   FrameMatrix px(total, gt[0].cols()), gx(total, gt[0].cols());
   Eigen::Index at = 0;
+  const std::vector<double> ref = mean_joint_speeds(gt, fps);  // BEAT's threshold reference
   for (size_t i = 0; i < gt.size(); ++i) {
     const FrameMatrix& c = set.clips[i];
     if (c.rows() != gt[i].rows() || c.cols() != gt[i].cols()) fail("field measures", set.name + ": clip shape differs");
     div += l1_diversity(c) * static_cast<double>(c.rows());
     frames += static_cast<double>(c.rows());
     if (i < audio_beats.size() && !audio_beats[i].empty()) {
-      bsum += beat_consistency(c, fps, audio_beats[i], beat);
+      bsum += beat_consistency(c, fps, audio_beats[i], beat, &ref);
       ++bclips;
     }
     px.middleRows(at, c.rows()) = c;

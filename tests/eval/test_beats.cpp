@@ -28,9 +28,10 @@ TEST(Beats, MatchesReferenceOnSyntheticEllipses) {
   const tg::FrameMatrix p = matrix(golden("positions.npy"));
   const std::vector<double> audio = golden("audio_times.npy").data;
   for (int j = 0; j < 4; ++j) {
-    std::vector<double> speed;
-    for (Eigen::Index t = 0; t + 1 < p.rows(); ++t) speed.push_back((p.block<1, 3>(t + 1, 3 * j) - p.block<1, 3>(t, 3 * j)).norm() * 30);
-    const std::vector<int64_t> got = tg::speed_minima(speed, 7, 1.0);
+    const std::vector<double> speed = tg::joint_speed(p, j, 30);
+    double mean = 0;
+    for (double s : speed) mean += s / speed.size();
+    const std::vector<int64_t> got = tg::speed_minima(speed, 7, 0.1 * mean);
     const std::vector<double> want = golden("minima_j" + std::to_string(j) + ".npy").data;
     ASSERT_EQ(got.size(), want.size()) << "joint " << j;
     for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], static_cast<int64_t>(want[i])) << "joint " << j;
@@ -49,6 +50,8 @@ TEST(Beats, AlignmentByHand) {
   EXPECT_EQ(tg::speed_minima(v, 1, 1.0), (std::vector<int64_t>{1, 4}));
   EXPECT_EQ(tg::speed_minima(v, 2, 0.0), (std::vector<int64_t>{1, 4, 7}));  // t - 2 clips to frame 0
   EXPECT_THROW(tg::beat_consistency(tg::FrameMatrix::Zero(10, 3), 30, {0.1}, {0.3, 0, 1}), tg::Error);
+  const std::vector<double> wrong = {1.0, 2.0};
+  EXPECT_THROW(tg::beat_consistency(tg::FrameMatrix::Zero(10, 3), 30, {0.1}, {}, &wrong), tg::Error);
 }
 
 TEST(Beats, DiversityAndCanonicalCorrelation) {
