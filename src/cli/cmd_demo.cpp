@@ -89,6 +89,16 @@ class Steps {
   std::chrono::steady_clock::time_point start_;
 };
 
+// FGD and beat consistency of the model beside the baselines (evaluation.json "field").
+void print_field(const nlohmann::json& ev) {
+  if (!ev.contains("field") || !ev["field"].contains("rows")) return;
+  auto get = [](const nlohmann::json& r, const char* k) { return r.contains(k) && r[k].is_number() ? r[k].get<double>() : NAN; };
+  std::printf("  FGD (lower = closer to the ground truth's motion distribution) and beat consistency:\n");
+  for (const auto& r : ev["field"]["rows"])
+    std::printf("    %-18s FGD %8.3f   beat consistency %.3f\n", r.value("name", std::string("?")).c_str(), get(r, "fgd"),
+                get(r, "beat_consistency"));
+}
+
 void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, double secs) {
   const fs::path o = c.out;
   std::printf("\nDone in %.0f s. Outputs under %s/:\n", secs, o.string().c_str());
@@ -96,7 +106,8 @@ void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, d
   std::printf("  cache/           MFCC and exponential-map features (index.json + .npy)\n");
   std::printf("  run/             model.safetensors, metrics.csv (loss per epoch), checkpoints/\n");
   std::printf("  generated/       BVH gestures for the held-out val speech%s\n", espeak ? " and for espeak-ng speech" : "");
-  std::printf("  evaluation.json  objective measures of generated vs ground-truth val motion\n");
+  std::printf("  fgd.safetensors  FGD feature extractor trained on the synthetic training motion\n");
+  std::printf("  evaluation.json  objective measures of generated vs ground-truth val motion, and baselines\n");
   if (c.render) std::printf("  video/           side-by-side MP4 (generated | ground truth) and PNG contact sheets\n");
   const auto& s = ev.contains("overall") ? ev["overall"] : ev;
   auto num = [&](const char* a, const char* b) -> double {
@@ -108,6 +119,7 @@ void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, d
               "    motion range the model reproduces (the paper reached 0.39 on GENEA data).\n", num("expmap", "std_ratio"));
   std::printf("  Hellinger distance of joint-speed histograms: %.3f — 0 means the speed distributions match.\n",
               num("positions", "hellinger_speed"));
+  print_field(ev);
   std::printf("  This demo trains %d epochs (hidden size %d, chunks every %d frames) on %d synthetic minutes;\n"
               "    the paper trained 10 epochs (hidden size 256, non-overlapping chunks) on ~18 h of GENEA data.\n",
               c.epochs, c.hidden, c.stride, static_cast<int>(c.trn * c.minutes));
@@ -118,8 +130,8 @@ void run_demo(const DemoConfig& c) {
   fs::create_directories(o);
   const bool espeak = have_program("espeak-ng");
   const std::string seed = std::to_string(c.seed);
-  // synth, prepare, train, generate, evaluate; espeak adds a generate; render 2 (+1 for espeak).
-  Steps s(5 + espeak + (c.render ? 2 + espeak : 0));
+  // synth, prepare, train, generate, fgd train, evaluate; espeak adds a generate; render 2 (+1 for espeak).
+  Steps s(6 + espeak + (c.render ? 2 + espeak : 0));
   s.step("Synthesise a speech-and-gesture corpus", {"synth", "--out", (o / "corpus").string(), "--seed", seed, "--trn",
          std::to_string(c.trn), "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", number(c.minutes)});
   s.step("Extract features into a cache", {"prepare", "--data", (o / "corpus").string(), "--out", (o / "cache").string()});
@@ -140,8 +152,12 @@ void run_demo(const DemoConfig& c) {
       fail("demo", "espeak-ng failed");
     s.step("Generate gestures for espeak-ng speech", {"generate", "--model", model, "--audio", wav, "--out", (o / "generated/espeak.bvh").string()});
   }
-  s.step("Evaluate against the held-out ground truth", {"evaluate", "--pred", (o / "generated/val").string(), "--gt",
-         (o / "corpus/val/bvh").string(), "--json", (o / "evaluation.json").string()});
+  const std::string fgd = (o / "fgd.safetensors").string();
+  s.step("Train an FGD feature extractor on the training motion (GENEA's autoencoder)",
+         {"fgd", "train", "--data", (o / "corpus").string(), "--out", fgd, "--seed", seed});
+  s.step("Evaluate against the held-out ground truth, beside the baselines",
+         {"evaluate", "--pred", (o / "generated/val").string(), "--gt", (o / "corpus/val/bvh").string(), "--fgd", fgd,
+          "--audio", (o / "corpus/val/wav").string(), "--baselines", "--json", (o / "evaluation.json").string()});
   const std::string take = "val_2022_v1_000";
   const std::string gen = (o / "generated/val" / (take + ".bvh")).string();
   const std::string gt = (o / "corpus/val/bvh" / (take + ".bvh")).string();

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "cache_motion.hpp"
 #include "data/dataset.hpp"
 #include "eval/frechet.hpp"
 #include "fgd/extractor.hpp"
-#include "motion/motion_features.hpp"
 #include "registry.hpp"
 #include "transgesture/error.hpp"
 #include "util/npy.hpp"
@@ -25,26 +25,6 @@ struct TrainArgs {
   bool quiet = false;
 };
 
-// trn takes of a prepared cache, rebuilt from its exp maps on its skeleton and template pose.
-std::vector<tg::FrameMatrix> cache_clips(const fs::path& dir, const std::string& joints_spec,
-                                         std::vector<std::string>& joints, double fps) {
-  const tg::DatasetCache cache = tg::read_cache(dir);
-  const tg::Motion tmpl = tg::parse_bvh(cache.skeleton_bvh, (dir / "index.json").string());
-  const std::vector<int> idx = tg::resolve_joint_names(tmpl.skeleton, cache.joints, "cache joints");
-  joints = tg::fgd::joint_names(tmpl.skeleton, joints_spec);
-  const std::vector<double> frame0(tmpl.values.begin(), tmpl.values.begin() + tmpl.skeleton.NumChannels());
-  std::vector<tg::FrameMatrix> out;
-  for (const tg::CacheTake* t : cache.split("trn")) {
-    const tg::TakeArrays a = tg::load_take(cache, *t);
-    tg::FrameMatrix e(a.frames, cache.output_dim());
-    for (Eigen::Index i = 0; i < e.size(); ++i) e.data()[i] = a.motion[i];
-    const tg::Motion m = tg::motion_from_expmaps(tmpl.skeleton, frame0, idx, e, 1.0 / cache.fps);
-    out.push_back(tg::fgd::motion_positions(m, joints, fps));
-  }
-  if (out.empty()) tg::fail(dir.string(), "the cache has no trn takes");
-  return out;
-}
-
 void run_train(TrainArgs& a) {
   a.config.progress = !a.quiet;
   a.config.Validate();
@@ -53,7 +33,10 @@ void run_train(TrainArgs& a) {
   std::vector<std::string> joints;
   nlohmann::json data = {{"source", fs::path(a.data).filename().string()}};
   if (fs::exists(fs::path(a.data) / "index.json", ec)) {
-    clips = cache_clips(a.data, a.config.joints, joints, a.config.fps);
+    const tg::DatasetCache cache = tg::read_cache(a.data);
+    joints = tg::cli::cache_joint_names(cache, a.config.joints);
+    clips = tg::cli::cache_positions(cache, "trn", joints, a.config.fps);
+    if (clips.empty()) tg::fail(a.data, "the cache has no trn takes");
     data["kind"] = "cache trn";
   } else {
     fs::path first = a.data;

@@ -1,6 +1,7 @@
 // `transgesture train`: a feature cache -> a run directory with checkpoints and a model file.
 #include <cstdio>
 
+#include "cache_motion.hpp"
 #include "registry.hpp"
 #include "train/train.hpp"
 
@@ -9,6 +10,7 @@ transgesture::cli::Register reg([](CLI::App& app) {
   auto cfg = std::make_shared<transgesture::TrainConfig>();
   auto feedback = std::make_shared<std::string>("model");
   auto quiet = std::make_shared<bool>(false);
+  auto fgd = std::make_shared<std::string>();
   CLI::App* c = app.add_subcommand("train", "Train the TransGesture network on a feature cache (from `prepare`)");
   c->add_option("--data", cfg->data, "Feature cache folder")->required();
   c->add_option("--out", cfg->out, "Run folder (metrics.csv, model.safetensors, checkpoints/)")->required();
@@ -29,10 +31,14 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--max-steps", cfg->max_steps, "Stop after this many optimiser steps in total (0 = no cap)")
       ->capture_default_str();
   c->add_flag("--quiet", *quiet, "No progress bar");
-  c->callback([cfg, feedback, quiet] {
+  c->add_option("--fgd", *fgd, "FGD extractor (fgd train): report FGD on the val takes after every epoch");
+  c->callback([cfg, feedback, quiet, fgd] {
     cfg->feedback = transgesture::parse_feedback(*feedback);
     cfg->progress = !*quiet;
-    const auto r = transgesture::train_model(*cfg, [](const std::string& s) { std::fprintf(stderr, "note: %s\n", s.c_str()); });
+    transgesture::CheckpointHook hook;
+    if (!fgd->empty()) hook = transgesture::cli::fgd_checkpoint_hook(cfg->data, *fgd);
+    const auto r = transgesture::train_model(
+        *cfg, [](const std::string& s) { std::fprintf(stderr, "note: %s\n", s.c_str()); }, hook);
     for (const auto& m : r.metrics) {
       if (m.val)
         std::printf("epoch %d step %lld: loss %.6g (mse %.6g)  val loss %.6g (mse %.6g)  %.0f frames/s\n", m.epoch,

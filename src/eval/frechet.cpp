@@ -53,7 +53,7 @@ double frechet_distance(const Gaussian& a, const Gaussian& b) {
     fail("frechet", "feature sets differ in dimension (" + std::to_string(a.mean.size()) + " vs " +
                         std::to_string(b.mean.size()) + ")");
   const double d2 = (a.mean - b.mean).squaredNorm();
-  return d2 + a.cov.trace() + b.cov.trace() - 2.0 * trace_sqrt_product(a.cov, b.cov);
+  return std::max(0.0, d2 + a.cov.trace() + b.cov.trace() - 2.0 * trace_sqrt_product(a.cov, b.cov));
 }
 
 double frechet_distance(const FrameMatrix& a, const FrameMatrix& b, FrechetRoute route) {
@@ -70,7 +70,7 @@ double frechet_distance(const FrameMatrix& a, const FrameMatrix& b, FrechetRoute
   const Eigen::MatrixXd m = xa * xb.transpose() / std::sqrt((na - 1) * (nb - 1));  // [na, nb]
   Eigen::BDCSVD<Eigen::MatrixXd> svd(m);
   const double tr_a = xa.squaredNorm() / (na - 1), tr_b = xb.squaredNorm() / (nb - 1);
-  return (ma - mb).squaredNorm() + tr_a + tr_b - 2.0 * svd.singularValues().sum();
+  return std::max(0.0, (ma - mb).squaredNorm() + tr_a + tr_b - 2.0 * svd.singularValues().sum());
 }
 
 }  // namespace transgesture

@@ -1,6 +1,7 @@
 // Fréchet distance between two Gaussians fitted to sample sets (rows are samples): the FGD of
 // the GENEA numerical evaluations, ||mu1 - mu2||² + tr(S1) + tr(S2) - 2 tr((S1 S2)^½), with the
-// covariances as np.cov computes them (divided by N - 1).
+// covariances as np.cov computes them (divided by N - 1). A result that rounding makes
+// slightly negative (identical sets) is returned as 0.
 #pragma once
 #include <Eigen/Core>
 

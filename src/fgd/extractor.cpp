@@ -119,7 +119,7 @@ void norm_stats(const std::vector<FrameMatrix>& clips, std::vector<double>& mean
   sd.resize(dim);
   for (Eigen::Index d = 0; d < dim; ++d) {
     const double v = std::sqrt(s2[d] / n);
-    sd[d] = v > 1e-8 ? v : 1.0;  // a constant dimension (a fixed root) stays as it is
+    sd[d] = v > 1e-8 ? v : 1.0;  // a dimension that never moves (a fixed root) stays in cm
   }
 }
 

@@ -3,7 +3,8 @@
 //
 // Samples are windows of `window` frames (half-window stride; the last window starts before
 // frames − window, as in the reference) of world joint positions of the extractor's joints at
-// its frame rate, z-normalised per dimension with the training set's mean and std.
+// its frame rate, z-normalised per dimension with the training set's mean and population std
+// (std 1 for a dimension that never moves).
 //
 // Extractor file (safetensors): the net's parameters and BN buffers under the reference's
 // state_dict names (F32), "norm.mean" / "norm.std" (F64, [dims]). Metadata: format =

@@ -80,7 +80,8 @@ void persist(const fs::path& run, const DatasetCache& cache, const Model<float>&
 
 }  // namespace
 
-TrainResult train_model(const TrainConfig& cfg, const std::function<void(const std::string&)>& note) {
+TrainResult train_model(const TrainConfig& cfg, const std::function<void(const std::string&)>& note,
+                        const CheckpointHook& on_checkpoint) {
   cfg.Validate();
   auto say = [&](const std::string& s, TrainResult& r) {
     r.notes.push_back(s);
@@ -192,6 +193,7 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
     }
     const bool finished = (complete && epoch == cfg.epochs) || st.global_step >= total_steps;
     persist(cfg.out, cache, net, adam, cfg, st, improved, finished);
+    if (on_checkpoint) say(on_checkpoint(net, epoch), res);
     if (!complete) break;  // max_steps stop: the partial row stays until a resume completes the epoch
   }
   bar.finish();

@@ -143,8 +143,12 @@ struct TrainResult {
 
 // Trains (or resumes) as configured; writes RUN/ as described above. `note` receives
 // informational lines (skipped takes, no validation) as they arise. A non-finite loss
-// throws Error; the checkpoints of the last good epoch stay in place.
+// throws Error; the checkpoints of the last good epoch stay in place. `on_checkpoint` (if set)
+// runs after each epoch's checkpoint with the current network; its text goes to `note`
+// (train --fgd reports FGD on the validation set this way).
+using CheckpointHook = std::function<std::string(const Model<float>& net, int epoch)>;
 TrainResult train_model(const TrainConfig& cfg,
-                        const std::function<void(const std::string&)>& note = {});
+                        const std::function<void(const std::string&)>& note = {},
+                        const CheckpointHook& on_checkpoint = {});
 
 }  // namespace transgesture
