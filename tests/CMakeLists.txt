@@ -13,7 +13,7 @@ set(TG_TEST_LINK_data tg_data)
 set(TG_TEST_LINK_eval tg_eval tg_data)        # synthetic takes as fixtures
 set(TG_TEST_LINK_render tg_render tg_data)
 set(TG_TEST_LINK_infer tg_infer tg_train)   # the training network's step() is the oracle
-set(TG_TEST_LINK_cli tg_infer tg_train tg_eval)
+set(TG_TEST_LINK_cli tg_infer tg_train tg_eval tg_fgd)
 set(TG_TEST_LINK_fgd tg_fgd tg_data)        # synthetic takes as training data
 
 foreach(module util audio motion model nn train data eval render infer fgd cli)
