@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -140,6 +141,24 @@ void check_arm_motion_follows_audio_energy() {
   EXPECT_GT(r_own, r_other + 0.3) << "the motion should follow its own audio, not any audio";
 }
 
+// The field's measures beside their baselines (issue 14's bar): FGD(gt, other half) <
+// FGD(gt, model) < FGD(gt, mean pose); the model's beat consistency beats the mismatched
+// control's (another clip's ground truth on this clip's audio), and a frozen pose has no beats.
+void check_fgd_and_beat_consistency_against_baselines() {
+  const nlohmann::json ev = nlohmann::json::parse(read_file(demo_dir() / "evaluation.json"));
+  std::map<std::string, nlohmann::json> row;
+  for (const auto& r : ev["field"]["rows"]) row[r["name"].get<std::string>()] = r;
+  ASSERT_TRUE(row.count("model") && row.count("gt (other half)") && row.count("mean pose") && row.count("mismatched gt"));
+  const double half = row["gt (other half)"]["fgd"], model = row["model"]["fgd"], mean_pose = row["mean pose"]["fgd"];
+  ::testing::Test::RecordProperty("fgd_model", std::to_string(model));
+  EXPECT_LT(half, model);
+  EXPECT_LT(model, mean_pose);
+  const double bc_model = row["model"]["beat_consistency"], bc_mismatched = row["mismatched gt"]["beat_consistency"];
+  ::testing::Test::RecordProperty("beat_consistency_model", std::to_string(bc_model));
+  EXPECT_GT(bc_model, bc_mismatched);
+  EXPECT_EQ(row["mean pose"]["beat_consistency"].get<double>(), 0.0);
+}
+
 // The demo numbers its steps "[k/n]": with --no-render the count must leave out the renders.
 void check_step_counter_counts_the_steps_run() {
   std::istringstream log(read_file(demo_dir().string() + ".log"));
@@ -165,4 +184,5 @@ TEST(Quality, DemoLearnsTheTask) {
   check_generated_std_at_least_half_of_ground_truth();
   check_arm_motion_follows_audio_energy();
   check_step_counter_counts_the_steps_run();
+  check_fgd_and_beat_consistency_against_baselines();
 }
