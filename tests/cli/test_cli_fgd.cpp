@@ -68,6 +68,13 @@ TEST(CliFgd, TrainEvaluateAndDistance) {
   EXPECT_EQ(rows[2]["beat_consistency"].get<double>(), 0.0);              // a frozen pose has no beats
   EXPECT_GT(rows[1]["beat_consistency"].get<double>(), 0.0);              // audio found in corpus/val/wav
   EXPECT_EQ(j["field"]["extractor"]["checksum"].get<std::string>().rfind("fnv1a64:", 0), 0u);
+  // train --fgd: the val FGD of every epoch, naming the extractor.
+  ASSERT_EQ(cli("prepare --data corpus --out cache").status, 0);
+  const CliRun tr = cli("train --data cache --out run --epochs 2 --hidden 16 --chunk 64 --quiet --fgd fgd.safetensors");
+  ASSERT_EQ(tr.status, 0) << tr.err;
+  EXPECT_NE(tr.err.find("epoch 1: val FGD"), std::string::npos) << tr.err;
+  EXPECT_NE(tr.err.find("epoch 2: val FGD"), std::string::npos) << tr.err;
+  EXPECT_NE(tr.err.find(j["field"]["extractor"]["checksum"].get<std::string>()), std::string::npos) << tr.err;
   // fgd distance: the same number as the library's Fréchet distance.
   const double a[6] = {0, 1, 2, 3, 4, 6}, b[6] = {1, 0, 3, 3, 5, 9};
   transgesture::write_npy(dir() / "a.npy", a, 3, 2);
