@@ -31,28 +31,22 @@ void run_train(TrainArgs& a) {
   std::error_code ec;
   std::vector<tg::FrameMatrix> clips;
   std::vector<std::string> joints;
-  nlohmann::json data = {{"source", fs::path(a.data).filename().string()}};
+  fs::path src = fs::path(a.data).lexically_normal();
+  if (src.filename().empty()) src = src.parent_path();  // "corpus/"
+  nlohmann::json data = {{"source", src.filename().string()}};
   if (fs::exists(fs::path(a.data) / "index.json", ec)) {
     const tg::DatasetCache cache = tg::read_cache(a.data);
     joints = tg::cli::cache_joint_names(cache, a.config.joints);
     clips = tg::cli::cache_positions(cache, "trn", joints, a.config.fps);
     if (clips.empty()) tg::fail(a.data, "the cache has no trn takes");
     data["kind"] = "cache trn";
+    for (const tg::CacheTake* t : cache.split("trn")) data["takes"].push_back(t->name);
   } else {
-    fs::path first = a.data;
-    if (fs::is_directory(first / "trn" / "bvh", ec)) first /= fs::path("trn") / "bvh";
-    if (fs::is_directory(first, ec)) {
-      for (const auto& d : fs::directory_iterator(first))
-        if (d.path().extension() == ".bvh") {
-          first = d.path();
-          break;
-        }
-    }
-    if (!fs::is_regular_file(first, ec)) tg::fail(a.data, "no .bvh files, GENEA layout or feature cache here");
-    joints = tg::fgd::joint_names(tg::read_bvh(first).skeleton, a.config.joints);
+    joints = tg::fgd::joint_names(tg::read_bvh(tg::fgd::bvh_files(a.data).front()).skeleton, a.config.joints);
     std::vector<std::string> names;
     clips = tg::fgd::load_bvh_positions(a.data, joints, a.config.fps, &names);
     data["kind"] = "bvh";
+    data["takes"] = names;
   }
   int64_t frames = 0;
   for (const auto& c : clips) frames += c.rows();

@@ -51,27 +51,28 @@ FrameMatrix motion_positions(const Motion& m0, const std::vector<std::string>& j
   return p;
 }
 
-std::vector<FrameMatrix> load_bvh_positions(const std::filesystem::path& path0, const std::vector<std::string>& joints,
-                                            double fps, std::vector<std::string>* names) {
+std::vector<std::filesystem::path> bvh_files(const std::filesystem::path& path0) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::path path = path0;
   if (fs::is_directory(path / "trn" / "bvh", ec)) path /= fs::path("trn") / "bvh";
   if (!fs::exists(path, ec)) fail(path.string(), "no such file or folder");
   std::vector<fs::path> files;
-  if (fs::is_directory(path, ec)) {
-    for (const fs::directory_entry& d : fs::directory_iterator(path)) {
-      std::string ext = d.path().extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
-      if (d.is_regular_file() && ext == ".bvh") files.push_back(d.path());
-    }
-    std::sort(files.begin(), files.end());
-    if (files.empty()) fail(path.string(), "no .bvh files in this folder");
-  } else {
-    files.push_back(path);
+  if (!fs::is_directory(path, ec)) return {path};
+  for (const fs::directory_entry& d : fs::directory_iterator(path)) {
+    std::string ext = d.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    if (d.is_regular_file() && ext == ".bvh") files.push_back(d.path());
   }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) fail(path.string(), "no .bvh files in this folder");
+  return files;
+}
+
+std::vector<FrameMatrix> load_bvh_positions(const std::filesystem::path& path, const std::vector<std::string>& joints,
+                                            double fps, std::vector<std::string>* names) {
   std::vector<FrameMatrix> out;
-  for (const fs::path& f : files) {
+  for (const std::filesystem::path& f : bvh_files(path)) {
     out.push_back(motion_positions(read_bvh(f), joints, fps));
     if (names) names->push_back(f.stem().string());
   }

@@ -53,8 +53,10 @@ struct FgdExtractor {
 // World positions [frames, 3·joints] of the named joints at `fps` (resampled if needed).
 FrameMatrix motion_positions(const Motion& m, const std::vector<std::string>& joints, double fps);
 
-// The .bvh files of a file or folder (sorted by name; a GENEA-layout root means ROOT/trn/bvh),
-// each read as motion_positions. `names` (if not null) receives their stems.
+// The .bvh files (any case of the extension) of a file or folder, sorted by name; a GENEA-layout
+// root means ROOT/trn/bvh. Error if there are none.
+std::vector<std::filesystem::path> bvh_files(const std::filesystem::path& path);
+// Each of bvh_files(path) read as motion_positions. `names` (if not null) receives their stems.
 std::vector<FrameMatrix> load_bvh_positions(const std::filesystem::path& path, const std::vector<std::string>& joints,
                                             double fps, std::vector<std::string>* names = nullptr);
 // The joint names of a set (name or file) in `skeleton`'s order.

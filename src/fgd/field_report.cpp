@@ -84,7 +84,7 @@ FieldReport field_report(const std::vector<std::string>& names, const std::vecto
 
 namespace {
 
-std::map<std::string, fs::path> bvh_files(const fs::path& p) {
+std::map<std::string, fs::path> bvh_by_stem(const fs::path& p) {
   std::error_code ec;
   if (!fs::exists(p, ec)) fail(p.string(), "no such file or folder");
   std::map<std::string, fs::path> out;
@@ -101,7 +101,7 @@ std::map<std::string, fs::path> bvh_files(const fs::path& p) {
 
 FieldReport field_report_paths(const fs::path& pred, const fs::path& gt, const FieldOptions& o) {
   std::error_code ec;
-  const auto P = bvh_files(pred), G = bvh_files(gt);
+  const auto P = bvh_by_stem(pred), G = bvh_by_stem(gt);
   std::vector<std::string> names;
   std::vector<Motion> ps, gs;
   std::vector<std::pair<fs::path, fs::path>> pairs;
