@@ -1,5 +1,6 @@
 // Beat consistency against tests/reference/make_beats_golden.py (scipy's argrelextrema on
-// synthetic ellipses with known speed minima), L1 diversity and canonical correlation by hand.
+// synthetic ellipses with known speed minima), canonical correlation against
+// make_cca_golden.py (QR + SVD), L1 diversity and canonical correlation by hand.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -52,6 +53,11 @@ TEST(Beats, AlignmentByHand) {
   EXPECT_THROW(tg::beat_consistency(tg::FrameMatrix::Zero(10, 3), 30, {0.1}, {0.3, 0, 1}), tg::Error);
   const std::vector<double> wrong = {1.0, 2.0};
   EXPECT_THROW(tg::beat_consistency(tg::FrameMatrix::Zero(10, 3), 30, {0.1}, {}, &wrong), tg::Error);
+}
+
+TEST(Beats, CanonicalCorrelationMatchesQrReference) {
+  const double want = golden("cca_r.npy").data[0];
+  EXPECT_NEAR(tg::canonical_correlation(matrix(golden("cca_x.npy")), matrix(golden("cca_y.npy"))), want, 1e-6);
 }
 
 TEST(Beats, DiversityAndCanonicalCorrelation) {
