@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "audio/vad.hpp"
 #include "eval/metrics.hpp"
 #include "registry.hpp"
 #include "util/fileio.hpp"
@@ -11,11 +12,17 @@
 namespace {
 
 struct Args {
-  std::string pred, gt, json;
+  std::string pred, gt, json, speech;
   transgesture::EvalConfig config;
 };
 
-void run(const Args& a) {
+void run(Args a) {
+  if (!a.speech.empty())  // speech activity of each clip from its tsv or WAV (docs/evaluation.md)
+    a.config.speech = [dir = a.speech, fps = a.config.fps](const std::string& stem, int frames) {
+      auto s = transgesture::find_speech_activity(dir, stem, frames, fps);
+      if (s.empty()) std::fprintf(stderr, "warning: no %s.tsv or %s.wav in %s: no speech/silence split\n", stem.c_str(), stem.c_str(), dir.c_str());
+      return s;
+    };
   const transgesture::EvalReport rep = transgesture::evaluate_paths(a.pred, a.gt, a.config);
   for (const std::string& w : rep.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::fputs(rep.table().c_str(), stdout);
@@ -36,6 +43,10 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--bin-width", a->config.bin_width, "Speed histogram bin width in cm/s (default 0.05)");
   c->add_flag("--positions-on-joint-set", a->config.positions_on_joint_set,
               "Position measures on the joint set only (default: every joint that is not an end site)");
+  c->add_option("--speech", a->speech,
+                "Folder with each clip's speech: STEM.tsv (GENEA word timings) or STEM.wav (voice-activity "
+                "detector), or tsv/ and wav/ subfolders, e.g. a GENEA split folder; splits the activity measures");
+  c->add_option("--active-speed", a->config.active_speed, "Wrist speed (cm/s) above which a frame gesticulates (default 10)");
   c->callback([a] { run(*a); });
 });
 

@@ -19,6 +19,9 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--tst", cfg->tst_takes, "Test takes (audio only)")->capture_default_str();
   c->add_option("--minutes", cfg->take_minutes, "Length of each take in minutes")->capture_default_str();
   c->add_option("--speakers", cfg->num_speakers, "Number of synthetic speakers")->capture_default_str();
+  c->add_option("--listening", cfg->listening,
+                "Chance that a pause is a listening stretch (4-12 s, arms at rest); 0 = none")
+      ->capture_default_str();
   c->add_option("--threads", cfg->threads, "Takes rendered in parallel (0 = all cores)")->capture_default_str();
   c->add_flag("--quiet", *quiet, "No progress output");
   c->callback([cfg, out, quiet] {

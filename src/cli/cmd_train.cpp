@@ -28,6 +28,9 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_flag("--resume", cfg->resume, "Continue from RUN/checkpoints/last.safetensors");
   c->add_option("--max-steps", cfg->max_steps, "Stop after this many optimiser steps in total (0 = no cap)")
       ->capture_default_str();
+  c->add_option("--min-speech", cfg->min_speech,
+                "Keep a training chunk only if at least this fraction of its frames is speech (0 = all)")
+      ->capture_default_str();
   c->add_flag("--quiet", *quiet, "No progress bar");
   c->callback([cfg, feedback, quiet] {
     cfg->feedback = transgesture::parse_feedback(*feedback);

@@ -84,6 +84,7 @@ std::vector<const CacheTake*> DatasetCache::split(const std::string& name) const
 
 fs::path DatasetCache::mfcc_path(const CacheTake& t) const { return dir / t.split / (t.name + ".mfcc.npy"); }
 fs::path DatasetCache::motion_path(const CacheTake& t) const { return dir / t.split / (t.name + ".motion.npy"); }
+fs::path DatasetCache::speech_path(const CacheTake& t) const { return dir / t.split / (t.name + ".speech.npy"); }
 
 namespace {
 
@@ -134,6 +135,11 @@ DatasetCache read_cache(const fs::path& dir) {
     take.frames = field<int64_t>(t, "frames", where + ": takes[" + take.name + "]");
     take.key = field<std::string>(t, "key", where + ": takes[" + take.name + "]");
     if (t.contains("channel_mean")) take.channel_mean = t.at("channel_mean").get<std::vector<double>>();
+    if (t.contains("speech")) {
+      const std::string w = where + ": takes[" + take.name + "].speech";
+      take.speech_source = field<std::string>(t.at("speech"), "source", w);
+      take.speech_fraction = field<double>(t.at("speech"), "fraction", w);
+    }
     c.takes.push_back(std::move(take));
   }
   return c;
@@ -147,6 +153,21 @@ std::vector<float> load_rows(const fs::path& path, int64_t frames, size_t dim) {
   return std::vector<float>(a.data.begin(), a.data.end());
 }
 }  // namespace
+
+std::vector<uint8_t> load_speech(const DatasetCache& cache, const CacheTake& take) {
+  if (!take.has_speech())
+    fail(cache.dir.string(), "take " + take.name + " has no speech activity (a cache from an older version); re-run prepare");
+  const fs::path path = cache.speech_path(take);
+  const NpyArray a = read_npy(path);
+  if (a.shape.size() != 1 || static_cast<int64_t>(a.shape[0]) != take.frames)
+    fail(path.string(), "expected shape [" + std::to_string(take.frames) + "]");
+  std::vector<uint8_t> out(a.data.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (a.data[i] != 0 && a.data[i] != 1) fail(path.string(), "value at frame " + std::to_string(i) + " is not 0 or 1");
+    out[i] = a.data[i] != 0;
+  }
+  return out;
+}
 
 TakeArrays load_take(const DatasetCache& cache, const CacheTake& take) {
   TakeArrays a;

@@ -6,6 +6,7 @@
 //                                normalisation statistics, skeleton + template pose (BVH text)
 //   <split>/<take>.mfcc.npy      float32 [frames, n_mfcc], raw (not standardised)
 //   <split>/<take>.motion.npy    float32 [frames, 3·joints] exp maps, raw (not normalised)
+//   <split>/<take>.speech.npy    float32 [frames], 1 = speech (GENEA tsv words, else VAD)
 // The .npy files are memory-mappable (np.load(..., mmap_mode="r")); audio and motion of a
 // take have the same number of frames (aligned to the shorter).
 #pragma once
@@ -63,7 +64,10 @@ struct CacheTake {
   int64_t frames = 0;
   std::string key;                    // fingerprint of inputs and settings
   std::vector<double> channel_mean;   // per-BVH-channel mean (trn/val), for the template pose
+  std::string speech_source;          // "tsv" or "vad"; empty: a cache from before speech activity
+  double speech_fraction = 0;         // fraction of speech frames
   bool has_motion() const { return split != "tst"; }
+  bool has_speech() const { return !speech_source.empty(); }
 };
 
 struct DatasetCache {
@@ -81,6 +85,7 @@ struct DatasetCache {
   std::vector<const CacheTake*> split(const std::string& name) const;
   std::filesystem::path mfcc_path(const CacheTake& t) const;
   std::filesystem::path motion_path(const CacheTake& t) const;
+  std::filesystem::path speech_path(const CacheTake& t) const;
 };
 
 // Reads CACHE/index.json; throws Error naming the file and field at fault.
@@ -93,5 +98,8 @@ struct TakeArrays {
   std::vector<float> motion;  // [frames, 3·joints]; empty for tst
 };
 TakeArrays load_take(const DatasetCache& cache, const CacheTake& take);
+// A take's per-frame speech activity [frames] (1 = speech); Error telling to re-run `prepare`
+// for a cache written before speech activity was stored.
+std::vector<uint8_t> load_speech(const DatasetCache& cache, const CacheTake& take);
 
 }  // namespace transgesture

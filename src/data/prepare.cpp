@@ -5,6 +5,8 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "audio/vad.hpp"
+#include "audio/words.hpp"
 #include "data/dataset.hpp"
 #include "transgesture/audio.hpp"
 #include "transgesture/bvh.hpp"
@@ -34,10 +36,18 @@ std::string file_stamp(const fs::path& p) {
   return p.filename().string() + ":" + std::to_string(size) + ":" + std::to_string(time);
 }
 
+// GENEA keeps word timings in <split>/tsv/<take>.tsv beside <split>/wav/.
+fs::path word_tsv_path(const DatasetTake& t) {
+  const fs::path p = t.wav.parent_path().parent_path() / "tsv" / (t.name + ".tsv");
+  std::error_code ec;
+  return fs::is_regular_file(p, ec) ? p : fs::path();
+}
+
 std::string take_key(const DatasetTake& t, const json& settings) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx",
-                static_cast<unsigned long long>(fnv1a(file_stamp(t.wav) + "|" + file_stamp(t.bvh) + "|" + settings.dump())));
+                static_cast<unsigned long long>(fnv1a(file_stamp(t.wav) + "|" + file_stamp(t.bvh) + "|" +
+                                                      file_stamp(word_tsv_path(t)) + "|" + settings.dump())));
   return hex;
 }
 
@@ -61,8 +71,31 @@ struct Shared {
   std::vector<std::string> problems;
 };
 
+// Per-frame speech activity: the take's GENEA word timings, else the voice-activity detector.
+void write_speech(const DatasetTake& t, const Audio& audio, int64_t frames, Shared& s, CacheTake& out) {
+  std::vector<uint8_t> speech;
+  out.speech_source = "vad";
+  if (const fs::path tsv = word_tsv_path(t); !tsv.empty()) {
+    try {
+      speech = speech_from_words(read_word_tsv(tsv), frames, s.config.fps);
+      out.speech_source = "tsv";
+    } catch (const Error& e) {
+      std::lock_guard<std::mutex> lock(s.mu);
+      s.problems.push_back(std::string(e.what()) + "; " + t.name + " uses the voice-activity detector instead");
+    }
+  }
+  if (out.speech_source == "vad") speech = detect_speech(audio, s.config.mfcc);
+  speech.resize(static_cast<size_t>(frames), 0);
+  const std::vector<float> v(speech.begin(), speech.end());
+  out.speech_fraction = speech_fraction(speech, 0, speech.size());
+  write_npy(fs::path(s.config.out) / t.split / (t.name + ".speech.npy"), v.data(), v.size(), 0);
+}
+
 CacheTake compute_take(const DatasetTake& t, Shared& s, const std::string& key) {
-  CacheTake out{t.split, t.name, 0, key, {}};
+  CacheTake out;
+  out.split = t.split;
+  out.name = t.name;
+  out.key = key;
   const Audio audio = read_audio(t.wav);
   std::vector<float> mfcc = compute_mfcc(audio, s.config.mfcc);
   const size_t n_mfcc = static_cast<size_t>(s.config.mfcc.n_mfcc);
@@ -88,6 +121,7 @@ CacheTake compute_take(const DatasetTake& t, Shared& s, const std::string& key) 
   }
   if (frames <= 0) fail(t.wav.string(), "no frames");
   out.frames = frames;
+  write_speech(t, audio, frames, s, out);
   write_npy(fs::path(s.config.out) / t.split / (t.name + ".mfcc.npy"), mfcc.data(), frames, n_mfcc);
   return out;
 }
@@ -99,7 +133,8 @@ std::map<std::string, CacheTake> previous_takes(const fs::path& out) {
   try {
     const DatasetCache old = read_cache(out);
     for (const auto& t : old.takes) {
-      const bool files = fs::exists(old.mfcc_path(t), ec) && (!t.has_motion() || fs::exists(old.motion_path(t), ec));
+      const bool files = fs::exists(old.mfcc_path(t), ec) && (!t.has_motion() || fs::exists(old.motion_path(t), ec)) &&
+                         t.has_speech() && fs::exists(old.speech_path(t), ec);
       if (files) prev[t.split + "/" + t.name] = t;
     }
   } catch (const Error&) {
@@ -173,6 +208,7 @@ Motion template_pose(const Motion& reference, const std::vector<CacheTake>& take
 json take_json(const CacheTake& t) {
   json j = {{"split", t.split}, {"name", t.name}, {"frames", t.frames}, {"key", t.key}};
   if (!t.channel_mean.empty()) j["channel_mean"] = t.channel_mean;
+  if (t.has_speech()) j["speech"] = {{"source", t.speech_source}, {"fraction", t.speech_fraction}};
   return j;
 }
 
@@ -186,7 +222,7 @@ PrepareReport prepare_dataset(const PrepareConfig& config) {
   for (const char* split : {"trn", "val", "tst"}) fs::create_directories(config.out / split);
 
   json mfcc_json = config.mfcc;
-  const json settings = {{"mfcc", mfcc_json}, {"fps", config.fps}, {"joints", config.joints}};
+  const json settings = {{"mfcc", mfcc_json}, {"fps", config.fps}, {"joints", config.joints}, {"speech", "tsv-or-vad-1"}};
   Shared s{config, settings, previous_takes(config.out), {}, {}, {}, {}};
   // The first readable training take defines the skeleton and the joint indices.
   for (const auto& t : layout.takes) {

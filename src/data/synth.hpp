@@ -25,6 +25,7 @@ struct SynthConfig {
   int sample_rate = 44100;
   double fps = 30.0;
   int threads = 0;            // takes rendered in parallel; 0 = hardware concurrency
+  double listening = 0.25;    // chance that a pause is a listening stretch (4-12 s, arms at rest)
   void Validate() const;      // throws Error naming the bad field
 };
 
@@ -83,13 +84,24 @@ struct SynthUtterance {
   double start = 0, end = 0;  // s
   double gesture_scale = 1;   // per-utterance expressiveness (not inferable from audio)
 };
+// A word: a stressed syllable (or an utterance's first) and the unstressed ones after it,
+// at most three; spelled from its syllables' fricatives and vowels ("sha", "ifo").
+struct SynthWord {
+  double start = 0, end = 0;  // s: first syllable's onset, last syllable's end
+  std::string text;
+};
 struct SynthScript {
   double duration = 0;  // s
   std::vector<SynthUtterance> utterances;
   std::vector<SynthSyllable> syllables;  // in time order, each inside one utterance
+  std::vector<SynthWord> words;          // in time order, grouping the syllables
+  std::vector<std::pair<double, double>> listening;  // [start, end) s of the listening stretches
 };
 
-SynthScript plan_speech(const SynthSpeaker& speaker, double seconds, SynthRng& rng);
+// `listening`: the chance that a pause is a listening stretch of 4-12 s instead of 0.3-2 s.
+SynthScript plan_speech(const SynthSpeaker& speaker, double seconds, SynthRng& rng, double listening = 0);
+// The words of a script (what plan_speech stores in `words`), deterministic.
+std::vector<SynthWord> group_words(const SynthScript& script);
 // Renders the script; length is round(duration * sample_rate) samples.
 Audio render_speech(const SynthScript& script, const SynthSpeaker& speaker, int sample_rate,
                     SynthRng& rng);
@@ -113,7 +125,7 @@ uint64_t synth_take_seed(uint64_t corpus_seed, const std::string& split, int ind
 // Stem of a take, e.g. "trn_2022_v1_000".
 std::string synth_take_name(const std::string& split, int index);
 
-// Writes DIR/{trn,val}/{wav,bvh,tsv}/, DIR/tst/{wav,tsv}/ (tsv left empty) and
+// Writes DIR/{trn,val}/{wav,bvh,tsv}/, DIR/tst/{wav,tsv}/ (tsv: GENEA word timings) and
 // DIR/{trn,val,tst}_metadata.csv; takes render in parallel (same bytes for any thread
 // count); `show_progress` draws a Progress bar.
 void write_synth_corpus(const std::filesystem::path& dir, const SynthConfig& config,

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "audio/words.hpp"
 #include "data/synth.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
@@ -23,6 +24,7 @@ void SynthConfig::Validate() const {
   if (sample_rate < 16000 || sample_rate > 192000) bad("sample_rate", "must be in [16000, 192000]");
   if (!(fps >= 10 && fps <= 240)) bad("fps", "must be in [10, 240]");
   if (threads < 0 || threads > 256) bad("threads", "must be in [0, 256]");
+  if (!(listening >= 0 && listening <= 1)) bad("listening", "must be in [0, 1]");
 }
 
 uint64_t synth_take_seed(uint64_t corpus_seed, const std::string& split, int index) {
@@ -45,7 +47,7 @@ SynthTake synth_take(const SynthConfig& config, int index, uint64_t seed) {
   // Whole frames, and audio exactly as long as the motion.
   const int frames = static_cast<int>(std::floor(config.take_minutes * 60 * config.fps));
   SynthRng script_rng(mix_seed(seed, 1)), audio_rng(mix_seed(seed, 2)), motion_rng(mix_seed(seed, 3));
-  take.script = plan_speech(take.speaker, frames / config.fps, script_rng);
+  take.script = plan_speech(take.speaker, frames / config.fps, script_rng, config.listening);
   take.audio = render_speech(take.script, take.speaker, config.sample_rate, audio_rng);
   take.motion = synth_gesture(take.script, take.speaker, frames, config.fps, motion_rng);
   return take;
@@ -58,17 +60,29 @@ struct Job {
   int index;
 };
 
+double listening_seconds(const SynthScript& s) {
+  double sum = 0;
+  for (const auto& [a, b] : s.listening) sum += b - a;
+  return sum;
+}
+
+std::string word_tsv(const SynthScript& s) {
+  std::vector<WordTiming> words;
+  for (const SynthWord& w : s.words) words.push_back({w.start, w.end, w.text});
+  return format_word_tsv(words);
+}
+
 std::string metadata_row(const std::string& name, const SynthTake& t) {
   std::ostringstream os;
   os << name << ',' << t.speaker.id << ',' << (t.speaker.right_handed ? "right" : "left") << ','
      << std::lround(t.speaker.f0_hz) << ',' << t.audio.Duration() << ',' << t.script.utterances.size()
-     << ',' << t.script.syllables.size() << '\n';
+     << ',' << t.script.syllables.size() << ',' << t.script.words.size() << ',' << listening_seconds(t.script) << '\n';
   return os.str();
 }
 
 void write_metadata(const std::filesystem::path& dir, const std::vector<Job>& jobs,
                     const std::vector<std::string>& rows, const std::string& split) {
-  std::string csv = "prefix,speaker_id,dominant_hand,f0_hz,duration_s,utterances,syllables\n";
+  std::string csv = "prefix,speaker_id,dominant_hand,f0_hz,duration_s,utterances,syllables,words,listening_s\n";
   for (size_t i = 0; i < jobs.size(); ++i)
     if (jobs[i].split == split) csv += rows[i];
   write_file_atomic(dir / (split + "_metadata.csv"), csv);
@@ -99,6 +113,7 @@ void write_synth_corpus(const std::filesystem::path& dir, const SynthConfig& con
     SynthTake take = synth_take(config, job.index, synth_take_seed(config.seed, job.split, job.index));
     write_wav(dir / job.split / "wav" / (name + ".wav"), take.audio);
     if (job.split != "tst") write_bvh(dir / job.split / "bvh" / (name + ".bvh"), take.motion);
+    write_file_atomic(dir / job.split / "tsv" / (name + ".tsv"), word_tsv(take.script));
     rows[j] = metadata_row(name, take);
     progress.advance();
   });

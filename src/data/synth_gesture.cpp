@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "data/synth.hpp"
 #include "motion/genea.hpp"
@@ -88,21 +89,25 @@ struct ArmDrive {
   BumpTrack beats;
   CriticalDamper ready;
   double ready_elbow;
+  std::vector<double> ready_gain;  // per utterance (hand use)
 };
 
 std::vector<Bump> beat_bumps(const SynthScript& script, const SynthSpeaker& sp, bool dominant,
-                             SynthRng& rng) {
+                             const std::vector<double>& utterance_gain, SynthRng& rng) {
   std::vector<Bump> out;
   const double gain = dominant ? sp.beat_gain_dominant : sp.beat_gain_other;
   const double lag = dominant ? sp.lag_dominant : sp.lag_other;
+  size_t u = 0;
   for (const SynthSyllable& s : script.syllables) {
+    while (u + 1 < script.utterances.size() && s.onset >= script.utterances[u + 1].start) ++u;
+    const double use = utterance_gain.empty() ? 1.0 : utterance_gain[u];
     double amp = 0;
     if (s.stressed && (dominant || rng.chance(sp.other_hand_prob))) amp = gain * s.loudness / 1.85;
     else if (!s.stressed && dominant && rng.chance(0.5)) amp = 0.3 * gain * s.loudness;  // small beats
     if (amp <= 0) continue;
     const double jitter = rng.uniform(0.0, 0.04);
     out.push_back({s.vowel_onset + lag + jitter, sp.beat_duration * rng.uniform(0.85, 1.15),
-                   amp * rng.uniform(0.85, 1.15)});
+                   use * amp * rng.uniform(0.85, 1.15)});
   }
   return out;
 }
@@ -122,6 +127,24 @@ double speaking_input(const SynthScript& script, double t, double lag, size_t& u
   return script.utterances[u].gesture_scale;
 }
 
+// Which hands gesture in each utterance (asymmetry): both (50 %), only the dominant (35 %)
+// or only the other hand (15 %); an idle hand is barely lifted and makes tiny beats.
+struct HandUse {
+  std::vector<double> ready_dom, ready_oth, beat_dom, beat_oth;  // per utterance
+};
+HandUse hand_use(const SynthScript& script, SynthRng& rng) {
+  HandUse h;
+  for (size_t u = 0; u < script.utterances.size(); ++u) {
+    const double x = rng.uniform();
+    const bool dom = x < 0.85, oth = x < 0.5 || x >= 0.85;
+    h.ready_dom.push_back(dom ? 1.0 : 0.15);
+    h.ready_oth.push_back(oth ? 1.0 : 0.15);
+    h.beat_dom.push_back(dom ? 1.0 : 0.1);
+    h.beat_oth.push_back(oth ? 1.0 : 0.1);
+  }
+  return h;
+}
+
 class Pose {
  public:
   Pose(const Skeleton& s, double* frame) : skel_(s), frame_(frame) {}
@@ -135,6 +158,38 @@ class Pose {
   const Skeleton& skel_;
   double* frame_;
 };
+
+// Finger curl in [0, 1]: relaxed half-curl at rest, curling at beat strokes, opening while
+// the hand rises into the gesture space and a little while it is held there.
+double finger_curl(double ready, double ready_speed, double beat) {
+  const double raise = std::clamp(ready_speed / 1.5, 0.0, 1.0);
+  return std::clamp(0.4 + 0.45 * std::clamp(beat, 0.0, 1.4) - 0.2 * ready - 0.35 * raise, 0.0, 1.0);
+}
+
+struct Finger {
+  int joints[3];
+  double scale;  // how far this finger curls relative to the middle finger
+};
+
+// Flexion of every finger segment (about the bone's Z axis: towards the palm, which faces
+// down in the T-pose); the thumb bends less.
+void pose_fingers(Pose& p, const std::vector<Finger>& fingers, double mirror, double curl) {
+  constexpr double kSegmentDeg[3] = {45, 60, 40};
+  for (const Finger& f : fingers)
+    for (int k = 0; k < 3; ++k) p.add(f.joints[k], Channel::Zrotation, mirror * curl * f.scale * kSegmentDeg[k]);
+}
+
+std::vector<Finger> hand_fingers(const Skeleton& sk, const std::string& side) {
+  std::vector<Finger> out;
+  const std::pair<const char*, double> kFingers[] = {{"index", 0.8}, {"middle", 1.0}, {"ring", 1.1}, {"pinky", 1.2}};
+  for (const auto& [name, scale] : kFingers) {
+    Finger f{{0, 0, 0}, scale};
+    for (int k = 0; k < 3; ++k) f.joints[k] = sk.Require(side + name + std::to_string(k + 1));
+    out.push_back(f);
+  }
+  out.push_back({{sk.Require(side + "thumb1"), sk.Require(side + "thumb2"), sk.Require(side + "thumb3")}, 0.35});
+  return out;
+}
 
 // Arm angles from the T-pose (arm along +-X); `mirror` = -1 for the left side.
 void pose_arm(Pose& p, int arm, int forearm, double mirror, double ready, double beat, double ready_elbow) {
@@ -164,8 +219,10 @@ Motion synth_gesture(const SynthScript& script, const SynthSpeaker& sp, int num_
   const uint64_t base = static_cast<uint64_t>(rng.uniform() * 0x1.0p53);
   SynthRng dom_rng(mix_seed(base, 1)), oth_rng(mix_seed(base, 2)), nod_rng(mix_seed(base, 3)),
       sway_rng(mix_seed(base, 4));
-  ArmDrive dom{BumpTrack(beat_bumps(script, sp, true, dom_rng)), {2 * std::numbers::pi * 0.9, 2 * std::numbers::pi * 0.45}, sp.ready_elbow_dominant};
-  ArmDrive oth{BumpTrack(beat_bumps(script, sp, false, oth_rng)), {2 * std::numbers::pi * 0.7, 2 * std::numbers::pi * 0.4}, sp.ready_elbow_other};
+  SynthRng use_rng(mix_seed(base, 5));
+  const HandUse use = hand_use(script, use_rng);
+  ArmDrive dom{BumpTrack(beat_bumps(script, sp, true, use.beat_dom, dom_rng)), {2 * std::numbers::pi * 0.9, 2 * std::numbers::pi * 0.45}, sp.ready_elbow_dominant, use.ready_dom};
+  ArmDrive oth{BumpTrack(beat_bumps(script, sp, false, use.beat_oth, oth_rng)), {2 * std::numbers::pi * 0.7, 2 * std::numbers::pi * 0.4}, sp.ready_elbow_other, use.ready_oth};
   BumpTrack nods(nod_bumps(script, sp, nod_rng));
   CriticalDamper lean{2 * std::numbers::pi * 0.4, 2 * std::numbers::pi * 0.3};
   SynthRng& r = sway_rng;
@@ -176,6 +233,9 @@ Motion synth_gesture(const SynthScript& script, const SynthSpeaker& sp, int num_
   const int neck = sk.Require("b_neck0"), head = sk.Require("b_head");
   const int l_arm = sk.Require("b_l_arm"), l_fore = sk.Require("b_l_forearm");
   const int r_arm = sk.Require("b_r_arm"), r_fore = sk.Require("b_r_forearm");
+  const std::vector<Finger> l_fingers = hand_fingers(sk, "b_l_"), r_fingers = hand_fingers(sk, "b_r_");
+  CriticalDamper curl_l{2 * std::numbers::pi * 1.5, 2 * std::numbers::pi * 1.5, 0.4},
+      curl_r{2 * std::numbers::pi * 1.5, 2 * std::numbers::pi * 1.5, 0.4};
   ArmDrive& left = sp.right_handed ? oth : dom;
   ArmDrive& right = sp.right_handed ? dom : oth;
   const double lag_left = sp.right_handed ? sp.lag_other : sp.lag_dominant;
@@ -186,11 +246,16 @@ Motion synth_gesture(const SynthScript& script, const SynthSpeaker& sp, int num_
     double* frame = m.Frame(f);
     std::copy(rest.begin(), rest.end(), frame);
     Pose p(sk, frame);
-    const double ready_l = left.ready.step(speaking_input(script, t, lag_left, ul), 1 / fps);
-    const double ready_r = right.ready.step(speaking_input(script, t, lag_right, ur), 1 / fps);
+    const double in_l = speaking_input(script, t, lag_left, ul), in_r = speaking_input(script, t, lag_right, ur);
+    const double ready_l = left.ready.step(in_l * (in_l > 0 ? left.ready_gain[ul] : 0), 1 / fps);
+    const double ready_r = right.ready.step(in_r * (in_r > 0 ? right.ready_gain[ur] : 0), 1 / fps);
     const double speaking = lean.step(speaking_input(script, t, sp.lag_head, uh) > 0 ? 1.0 : 0.0, 1 / fps);
-    pose_arm(p, l_arm, l_fore, -1, ready_l, left.beats.at(t), left.ready_elbow);
-    pose_arm(p, r_arm, r_fore, +1, ready_r, right.beats.at(t), right.ready_elbow);
+    const double beat_l = left.beats.at(t), beat_r = right.beats.at(t);
+    pose_arm(p, l_arm, l_fore, -1, ready_l, beat_l, left.ready_elbow);
+    pose_arm(p, r_arm, r_fore, +1, ready_r, beat_r, right.ready_elbow);
+    // A quick follower keeps the curl smooth when the ready activity starts rising.
+    pose_fingers(p, l_fingers, -1, curl_l.step(finger_curl(ready_l, left.ready.v, beat_l), 1 / fps));
+    pose_fingers(p, r_fingers, +1, curl_r.step(finger_curl(ready_r, right.ready.v, beat_r), 1 / fps));
     const double nod = nods.at(t);
     p.add(root, Channel::Xposition, root_x.at(t));
     p.add(root, Channel::Zposition, root_z.at(t));

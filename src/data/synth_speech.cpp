@@ -101,8 +101,9 @@ void plan_utterance(const SynthSpeaker& sp, SynthUtterance& u, SynthRng& rng,
 
 }  // namespace
 
-SynthScript plan_speech(const SynthSpeaker& speaker, double seconds, SynthRng& rng) {
+SynthScript plan_speech(const SynthSpeaker& speaker, double seconds, SynthRng& rng, double listening) {
   if (!(seconds >= 2.0)) fail("plan_speech", "take shorter than 2 s");
+  if (!(listening >= 0 && listening <= 1)) fail("plan_speech", "listening must be in [0, 1]");
   SynthScript script;
   script.duration = seconds;
   double t = rng.uniform(0.3, 1.0);
@@ -113,9 +114,37 @@ SynthScript plan_speech(const SynthSpeaker& speaker, double seconds, SynthRng& r
     u.gesture_scale = rng.uniform(0.7, 1.3);
     plan_utterance(speaker, u, rng, script.syllables);
     script.utterances.push_back(u);
-    t = u.end + rng.uniform(0.3, 2.0);
+    double pause = rng.uniform(0.3, 2.0);
+    if (listening > 0 && rng.chance(listening)) {  // the other party talks; this speaker listens
+      pause = rng.uniform(4.0, 12.0);
+      script.listening.emplace_back(u.end, std::min(u.end + pause, seconds));
+    }
+    t = u.end + pause;
   }
+  script.words = group_words(script);
   return script;
+}
+
+std::vector<SynthWord> group_words(const SynthScript& script) {
+  static const char* const kVowelText[kVowels] = {"i", "e", "a", "ah", "o", "u", "uh"};
+  static const char* const kFricText[kFricatives] = {"s", "sh", "f"};
+  std::vector<SynthWord> words;
+  size_t in_word = 0;
+  double prev_end = -1;
+  for (const SynthSyllable& s : script.syllables) {
+    const bool new_utterance = s.onset > prev_end + 1e-9;  // syllables of an utterance are contiguous
+    if (words.empty() || new_utterance || s.stressed || in_word == 3) {
+      words.push_back({s.onset, s.end, ""});
+      in_word = 0;
+    }
+    SynthWord& w = words.back();
+    w.end = s.end;
+    if (s.fricative >= 0) w.text += kFricText[s.fricative];
+    w.text += kVowelText[s.vowel];
+    ++in_word;
+    prev_end = s.end;
+  }
+  return words;
 }
 
 namespace {

@@ -16,6 +16,7 @@ void EvalConfig::Validate() const {
   if (joints.empty()) fail("EvalConfig.joints", "empty joint set");
   if (!(bin_width > 0) || !std::isfinite(bin_width)) fail("EvalConfig.bin_width", "must be a positive number");
   if (!(fps > 0) || !std::isfinite(fps) || fps > 10000) fail("EvalConfig.fps", "must be in (0, 10000]");
+  if (!(active_speed > 0) || !std::isfinite(active_speed)) fail("EvalConfig.active_speed", "must be a positive number");
 }
 
 ExpmapStats expmap_stats(const FrameMatrix& e) {
@@ -128,6 +129,7 @@ struct Pool {
   size_t jerk_n = 0, accel_n = 0;
   std::vector<double> speeds[2];
   int frames = 0;
+  SymmetryPool symmetry;
 };
 
 std::vector<int> position_joints(const Skeleton& s, const std::vector<int>& joint_set, const EvalConfig& c) {
@@ -207,6 +209,8 @@ EvalMetrics evaluate_pair(const std::string& name, const Motion& pred0, const Mo
   r.hellinger_speed = hellinger_distance(sp, sg, c.bin_width);
   pool.speeds[0].insert(pool.speeds[0].end(), sp.begin(), sp.end());
   pool.speeds[1].insert(pool.speeds[1].end(), sg.begin(), sg.end());
+  r.symmetry = symmetry_metrics(pred, gt, c.speech ? c.speech(name, frames) : std::vector<uint8_t>(), c.active_speed);
+  pool.symmetry.add(r.symmetry, frames);
   pool.frames += frames;
   return r;
 }
@@ -249,6 +253,7 @@ EvalReport evaluate_motions(const std::vector<std::string>& names, const std::ve
   o.pred_accel = pool.accel[0] / pool.accel_n * std::pow(config.fps, 2);
   o.gt_accel = pool.accel[1] / pool.accel_n * std::pow(config.fps, 2);
   o.hellinger_speed = hellinger_distance(pool.speeds[0], pool.speeds[1], config.bin_width);
+  o.symmetry = pool.symmetry.overall();
   return rep;
 }
 
@@ -294,7 +299,8 @@ nlohmann::json EvalMetrics::to_json() const {
                       {"pred_std", num(pred.std)}, {"gt_std", num(gt.std)}, {"std_abs_diff", num(std_abs_diff)},
                       {"std_ratio", num(std_ratio)}}},
           {"positions", {{"pred_jerk", num(pred_jerk)}, {"gt_jerk", num(gt_jerk)}, {"pred_accel", num(pred_accel)},
-                         {"gt_accel", num(gt_accel)}, {"hellinger_speed", num(hellinger_speed)}}}};
+                         {"gt_accel", num(gt_accel)}, {"hellinger_speed", num(hellinger_speed)}}},
+          {"symmetry", symmetry.to_json()}};
 }
 
 nlohmann::json EvalReport::to_json() const {
@@ -324,6 +330,7 @@ std::string EvalReport::table() const {
   for (const EvalMetrics& m : clips) row(m);
   if (clips.size() > 1) row(overall);
   out += "expmap: radians (joint set); jerk cm/s^3, accel cm/s^2, hellinger of joint speeds (0 = same)\n";
+  out += symmetry_table(*this);
   return out;
 }
 

@@ -3,12 +3,15 @@
 // positions (average jerk, acceleration, Hellinger distance of speed histograms).
 // Definitions and units: docs/evaluation.md.
 #pragma once
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "eval/symmetry.hpp"
 #include "motion/skeleton.hpp"
 #include "transgesture/bvh.hpp"
 
@@ -21,6 +24,10 @@ struct EvalConfig {
   // Position measures use every joint that is not an end site (GENEA's choice: all joints);
   // true restricts them to the joint set above.
   bool positions_on_joint_set = false;
+  double active_speed = 10.0;         // cm/s: a wrist faster than this gesticulates (symmetry.hpp)
+  // Per-frame speech activity (1 = speech) of clip `name` with `frames` frames at fps, or an
+  // empty vector when unknown; unset: no speech/silence split of the activity.
+  std::function<std::vector<uint8_t>(const std::string& name, int frames)> speech;
   void Validate() const;  // throws Error naming the bad field
 };
 
@@ -49,6 +56,7 @@ struct EvalMetrics {
   double pred_jerk = 0, gt_jerk = 0;                          // cm/s³
   double pred_accel = 0, gt_accel = 0;                        // cm/s²
   double hellinger_speed = 0;
+  SymmetryMetrics symmetry;                                   // arm symmetry and activity
   nlohmann::json to_json() const;
 };
 

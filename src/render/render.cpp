@@ -80,6 +80,21 @@ int find_marker(const Skeleton& s, std::initializer_list<const char*> exact, std
   return -1;
 }
 
+// Per bone: 1 (2) when its child lies below the left (right) hand joint, else 0.
+std::vector<int> finger_bones(const Skeleton& s, const std::vector<std::pair<int, int>>& bones, int lhand, int rhand) {
+  std::vector<int> side(s.joints.size(), 0);
+  for (size_t i = 0; i < s.joints.size(); ++i) {  // parents precede children
+    const int p = s.joints[i].parent;
+    if (p < 0) continue;
+    if (p == lhand) side[i] = 1;
+    else if (p == rhand) side[i] = 2;
+    else side[i] = side[p];
+  }
+  std::vector<int> out;
+  for (const auto& b : bones) out.push_back(side[b.second]);
+  return out;
+}
+
 }  // namespace
 
 void draw_line(Image& img, Eigen::Vector2d a, Eigen::Vector2d b, double thickness, uint32_t colour) {
@@ -140,6 +155,7 @@ StickRenderer::StickRenderer(const Motion& motion, const Motion* compare, const 
     });
     f.lhand = find_marker(s, {"b_l_wrist", "lefthand", "left_hand", "l_hand", "leftwrist"}, {"lefthand", "l_wrist", "left_wrist"});
     f.rhand = find_marker(s, {"b_r_wrist", "righthand", "right_hand", "r_hand", "rightwrist"}, {"righthand", "r_wrist", "right_wrist"});
+    f.bone_hand = finger_bones(s, f.bones, f.lhand, f.rhand);
     f.lo = Eigen::Vector2d::Constant(INFINITY);
     f.hi = Eigen::Vector2d::Constant(-INFINITY);
     ForwardKinematics fk(s);
@@ -160,6 +176,11 @@ StickRenderer::StickRenderer(const Motion& motion, const Motion* compare, const 
   }
   span_ = 1e-9;
   for (const Figure& f : figs_) span_ = std::max(span_, (f.hi - f.lo).maxCoeff());
+}
+
+int StickRenderer::num_finger_bones(int fig) const {
+  const auto& h = figs_[fig].bone_hand;
+  return static_cast<int>(std::count_if(h.begin(), h.end(), [](int x) { return x != 0; }));
 }
 
 double StickRenderer::duration() const { return figs_[0].motion->num_frames * figs_[0].motion->frame_time; }
@@ -204,9 +225,18 @@ void StickRenderer::draw(double t, Image& img, bool labels) const {
     fk_[k]->compute(f.motion->Frame(frame_at(f, t)));
     const std::vector<Eigen::Vector3d>& pos = fk_[k]->positions();
     auto px = [&](int j) { return project(k, pos[j], img.width, img.height); };
-    for (const auto& [p, c] : f.bones) draw_line(img, px(p), px(c), bone_w, col.bone);
-    if (f.lhand >= 0) draw_disc(img, px(f.lhand), hand_r, col.left_hand);
-    if (f.rhand >= 0) draw_disc(img, px(f.rhand), hand_r, col.right_hand);
+    const uint32_t hand_col[3] = {col.bone, col.left_hand, col.right_hand};
+    bool fingers[3] = {false, false, false};
+    for (int pass = 0; pass < 2; ++pass)  // fingers last, in front of the body
+      for (size_t b = 0; b < f.bones.size(); ++b) {
+        const int h = f.bone_hand[b];
+        if ((h != 0) != (pass == 1)) continue;
+        fingers[h] = true;
+        draw_line(img, px(f.bones[b].first), px(f.bones[b].second), h ? std::max(1.0, 0.35 * bone_w) : bone_w, hand_col[h]);
+      }
+    // With fingers, a smaller disc leaves them visible.
+    if (f.lhand >= 0) draw_disc(img, px(f.lhand), fingers[1] ? 0.5 * hand_r : hand_r, col.left_hand);
+    if (f.rhand >= 0) draw_disc(img, px(f.rhand), fingers[2] ? 0.5 * hand_r : hand_r, col.right_hand);
     if (f.head >= 0) {
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       for (int j : f.head_group) c += pos[j];

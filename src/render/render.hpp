@@ -81,11 +81,14 @@ class StickRenderer {
   int head_joint(int fig) const { return figs_[fig].head; }
   int left_hand_joint(int fig) const { return figs_[fig].lhand; }
   int right_hand_joint(int fig) const { return figs_[fig].rhand; }
+  // Bones below the hand joints (finger chains), drawn thinner in the hand's colour.
+  int num_finger_bones(int fig) const;
 
  private:
   struct Figure {
     const Motion* motion;
     std::vector<std::pair<int, int>> bones;  // (parent, child) joint indices drawn
+    std::vector<int> bone_hand;              // per bone: 0 body, 1 left-hand finger, 2 right-hand finger
     int head = -1, lhand = -1, rhand = -1;
     std::vector<int> head_group;             // head joint and its descendants
     Eigen::Vector2d lo, hi;                  // view-plane bounding box over the clip

@@ -1,8 +1,10 @@
 // Training data: standardise once, cut into chunks, shuffle per epoch, gather batches.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
+#include "audio/vad.hpp"
 #include "data/synth.hpp"
 #include "train/train.hpp"
 #include "transgesture/error.hpp"
@@ -35,9 +37,19 @@ void append_standardised(const std::vector<float>& v, int dim, const std::vector
 
 }  // namespace
 
+std::vector<int64_t> speech_chunk_starts(const std::vector<uint8_t>& speech, int64_t frames, int chunk, int stride,
+                                         double min_speech) {
+  std::vector<int64_t> out;
+  for (int64_t s = 0; s + chunk <= frames; s += stride)
+    if (min_speech <= 0 || speech_fraction(speech, size_t(s), size_t(s + chunk)) >= min_speech - 1e-12) out.push_back(s);
+  return out;
+}
+
 ChunkSet make_chunks(const DatasetCache& cache, const std::string& split, int chunk, int stride,
-                     std::vector<std::string>& notes) {
+                     std::vector<std::string>& notes, double min_speech) {
   if (chunk < 2 || stride < 1) fail("make_chunks", "chunk must be >= 2 and stride >= 1");
+  if (!(min_speech >= 0 && min_speech <= 1)) fail("make_chunks", "min_speech must be in [0, 1]");
+  size_t all_chunks = 0;
   ChunkSet cs;
   cs.input_dim = cache.input_dim();
   cs.output_dim = cache.output_dim();
@@ -61,15 +73,25 @@ ChunkSet make_chunks(const DatasetCache& cache, const std::string& split, int ch
     append_standardised(a.mfcc, cs.input_dim, cache.input_mean, cache.input_std, where + " (mfcc)", cs.x);
     append_standardised(a.motion, cs.output_dim, cache.output_stats.mean, cache.output_stats.scale,
                         where + " (motion)", cs.y);
-    for (int64_t s = 0; s + chunk <= a.frames; s += stride) cs.starts.push_back(frames_so_far + s);
+    const std::vector<uint8_t> speech = min_speech > 0 ? load_speech(cache, *t) : std::vector<uint8_t>();
+    all_chunks += size_t((a.frames - chunk) / stride + 1);
+    for (int64_t s : speech_chunk_starts(speech, a.frames, chunk, stride, min_speech)) cs.starts.push_back(frames_so_far + s);
     frames_so_far += a.frames;
+  }
+  if (min_speech > 0) {
+    char line[160];
+    std::snprintf(line, sizeof line, "%s: %zu of %zu chunks have at least %.0f%% speech frames (--min-speech %g)",
+                  split.c_str(), cs.size(), all_chunks, 100 * min_speech, min_speech);
+    notes.push_back(line);
   }
   return cs;
 }
 
-TrainData load_train_data(const DatasetCache& cache, int chunk, int stride) {
+TrainData load_train_data(const DatasetCache& cache, int chunk, int stride, double min_speech) {
   TrainData d;
-  d.trn = make_chunks(cache, "trn", chunk, stride, d.notes);
+  d.trn = make_chunks(cache, "trn", chunk, stride, d.notes, min_speech);
+  if (d.trn.size() == 0 && min_speech > 0)
+    fail(cache.dir.string(), "no trn chunk has " + std::to_string(min_speech) + " speech frames (--min-speech); lower it");
   if (d.trn.size() == 0)
     fail(cache.dir.string(), "no trn take has at least " + std::to_string(chunk) + " frames: no training chunk");
   if (cache.split("val").empty()) {

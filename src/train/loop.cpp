@@ -88,7 +88,7 @@ TrainResult train_model(const TrainConfig& cfg, const std::function<void(const s
   };
   TrainResult res;
   const DatasetCache cache = read_cache(cfg.data);
-  const TrainData data = load_train_data(cache, cfg.chunk, cfg.effective_stride());
+  const TrainData data = load_train_data(cache, cfg.chunk, cfg.effective_stride(), cfg.min_speech);
   for (const auto& n : data.notes) say(n, res);
   res.has_val = data.val.size() > 0;
 

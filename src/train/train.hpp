@@ -42,6 +42,7 @@ struct TrainConfig {
   int threads = 0;             // 0 = hardware concurrency
   bool resume = false;
   int64_t max_steps = 0;       // 0 = no cap; otherwise stop after this many optimiser steps
+  double min_speech = 0;       // keep a trn chunk only if >= this fraction of its frames is speech
   bool progress = true;
 
   int effective_stride() const { return stride > 0 ? stride : chunk; }
@@ -68,11 +69,18 @@ struct TrainData {
 };
 
 // Loads, standardises and chunks one split; takes shorter than `chunk` are skipped with a
-// note. Non-finite values are an Error naming the take.
+// note. Non-finite values are an Error naming the take. min_speech > 0 keeps only the chunks
+// with at least that fraction of speech frames (the cache's speech activity; a note says
+// how many were kept; an Error asks to re-run prepare for a cache without it).
 ChunkSet make_chunks(const DatasetCache& cache, const std::string& split, int chunk, int stride,
-                     std::vector<std::string>& notes);
-// trn and val; Error if trn gives no chunk at all.
-TrainData load_train_data(const DatasetCache& cache, int chunk, int stride);
+                     std::vector<std::string>& notes, double min_speech = 0);
+// trn (filtered by min_speech) and val (never filtered, so variants validate alike); Error if
+// trn gives no chunk at all.
+TrainData load_train_data(const DatasetCache& cache, int chunk, int stride, double min_speech = 0);
+// Start frames (within one take) of the chunks of a take of `frames` frames whose speech
+// fraction is at least min_speech.
+std::vector<int64_t> speech_chunk_starts(const std::vector<uint8_t>& speech, int64_t frames, int chunk, int stride,
+                                         double min_speech);
 
 // The visiting order of epoch `epoch` (1-based): a permutation of [0, n) drawn from
 // (seed, epoch) with our own Fisher-Yates, identical on every platform.

@@ -182,7 +182,9 @@ TEST(SynthCorpus, LayoutIsExactlyGenea) {
       "trn/", "trn/wav/", "trn/bvh/", "trn/tsv/", "val/", "val/wav/", "val/bvh/", "val/tsv/", "tst/", "tst/wav/",
       "tst/tsv/", "trn/wav/trn_2022_v1_000.wav", "trn/wav/trn_2022_v1_001.wav", "trn/bvh/trn_2022_v1_000.bvh",
       "trn/bvh/trn_2022_v1_001.bvh", "val/wav/val_2022_v1_000.wav", "val/bvh/val_2022_v1_000.bvh",
-      "tst/wav/tst_2022_v1_000.wav", "trn_metadata.csv", "val_metadata.csv", "tst_metadata.csv"};
+      "tst/wav/tst_2022_v1_000.wav", "trn/tsv/trn_2022_v1_000.tsv", "trn/tsv/trn_2022_v1_001.tsv",
+      "val/tsv/val_2022_v1_000.tsv", "tst/tsv/tst_2022_v1_000.tsv", "trn_metadata.csv", "val_metadata.csv",
+      "tst_metadata.csv"};
   EXPECT_EQ(listing(d), expected);
   const std::string meta = read_file(d / "trn_metadata.csv");
   EXPECT_EQ(meta.rfind("prefix,speaker_id,", 0), 0u);
@@ -424,7 +426,9 @@ TEST(SynthGesture, SmoothAndWithinJointLimits) {
       for (size_t c = 0; c < j.channels.size(); ++c) {
         if (!is_rotation(j.channels[c])) continue;
         const bool arm = j.name.find("_arm") != std::string::npos || j.name.find("forearm") != std::string::npos;
-        const double limit = arm ? 135 : 25;  // arm bones swing, the trunk and head only lean
+        bool finger = false;
+        for (const char* f : {"thumb", "index", "middle", "ring", "pinky"}) finger |= j.name.find(f) != std::string::npos;
+        const double limit = arm ? 135 : finger ? 90 : 25;  // arm bones swing, fingers curl, the trunk and head only lean
         for (int f = 0; f < m.num_frames; ++f) {
           const double v = m.Frame(f)[j.first_channel + c];
           ASSERT_LE(std::abs(v), limit) << j.name << " " << channel_name(j.channels[c]) << " frame " << f;

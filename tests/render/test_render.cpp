@@ -301,3 +301,21 @@ TEST(RenderErrors, BadInputIsAnError) {
   EXPECT_NE(tg::read_file(err).find("ffmpeg not found"), std::string::npos) << tg::read_file(err);
   EXPECT_FALSE(fs::exists(dir / "o.mp4"));
 }
+
+TEST(Renderer, DrawsFingerChainsThinInTheHandColours) {
+  const tg::Motion m = take(2).motion;
+  const tg::RenderConfig cfg;
+  const tg::StickRenderer r(m, nullptr, cfg);
+  EXPECT_EQ(r.num_finger_bones(0), 42);  // per hand: thumb0-3 + end, 4 fingers x (3 + end)
+  tg::Image img(1280, 960);
+  const int f = 30;
+  r.draw(f * m.frame_time, img, false);
+  const tg::FrameMatrix p = tg::joint_positions(m);
+  auto at = [&](const char* name) {
+    const int j = m.skeleton.Require(name);
+    return r.project(0, p.block<1, 3>(f, 3 * j).transpose(), 1280, 960);
+  };
+  // The middle of a finger's second bone is drawn in its hand's colour.
+  EXPECT_EQ(pixel_at(img, (at("b_l_middle2") + at("b_l_middle3")) / 2), cfg.colours.left_hand);
+  EXPECT_EQ(pixel_at(img, (at("b_r_middle2") + at("b_r_middle3")) / 2), cfg.colours.right_hand);
+}
