@@ -163,7 +163,7 @@ class Pose {
 // the hand rises into the gesture space and a little while it is held there.
 double finger_curl(double ready, double ready_speed, double beat) {
   const double raise = std::clamp(ready_speed / 1.5, 0.0, 1.0);
-  return std::clamp(0.4 + 0.45 * std::clamp(beat, 0.0, 1.4) - 0.2 * ready - 0.35 * raise, 0.0, 1.0);
+  return std::clamp(0.35 + 0.6 * std::clamp(beat, 0.0, 1.4) - 0.2 * ready - 0.5 * raise, 0.0, 1.0);
 }
 
 struct Finger {
@@ -174,7 +174,7 @@ struct Finger {
 // Flexion of every finger segment (about the bone's Z axis: towards the palm, which faces
 // down in the T-pose); the thumb bends less.
 void pose_fingers(Pose& p, const std::vector<Finger>& fingers, double mirror, double curl) {
-  constexpr double kSegmentDeg[3] = {45, 60, 40};
+  constexpr double kSegmentDeg[3] = {40, 55, 35};
   for (const Finger& f : fingers)
     for (int k = 0; k < 3; ++k) p.add(f.joints[k], Channel::Zrotation, mirror * curl * f.scale * kSegmentDeg[k]);
 }
@@ -234,8 +234,8 @@ Motion synth_gesture(const SynthScript& script, const SynthSpeaker& sp, int num_
   const int l_arm = sk.Require("b_l_arm"), l_fore = sk.Require("b_l_forearm");
   const int r_arm = sk.Require("b_r_arm"), r_fore = sk.Require("b_r_forearm");
   const std::vector<Finger> l_fingers = hand_fingers(sk, "b_l_"), r_fingers = hand_fingers(sk, "b_r_");
-  CriticalDamper curl_l{2 * std::numbers::pi * 1.5, 2 * std::numbers::pi * 1.5, 0.4},
-      curl_r{2 * std::numbers::pi * 1.5, 2 * std::numbers::pi * 1.5, 0.4};
+  CriticalDamper curl_l{2 * std::numbers::pi * 1.5, 2 * std::numbers::pi * 1.5, 0.35},
+      curl_r{2 * std::numbers::pi * 1.5, 2 * std::numbers::pi * 1.5, 0.35};
   ArmDrive& left = sp.right_handed ? oth : dom;
   ArmDrive& right = sp.right_handed ? dom : oth;
   const double lag_left = sp.right_handed ? sp.lag_other : sp.lag_dominant;

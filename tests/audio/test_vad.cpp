@@ -90,7 +90,10 @@ TEST(WordTsv, ParsesGeneaLinesAndRoundTrips) {
   EXPECT_EQ(w[2].word, "it's");
   const std::vector<WordTiming> again = parse_word_tsv(format_word_tsv(w), "b.tsv");
   ASSERT_EQ(again.size(), 3u);
-  for (size_t i = 0; i < 3; ++i) EXPECT_EQ(again[i].word, w[i].word), EXPECT_NEAR(again[i].start, w[i].start, 5e-4);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(again[i].word, w[i].word);
+    EXPECT_NEAR(again[i].start, w[i].start, 5e-4);
+  }
 }
 
 TEST(WordTsv, MalformedLinesNameFileAndLine) {

@@ -29,7 +29,7 @@ TEST(CliFingers, TrainGenerateEvaluateRenderWithFingers) {
   fs::create_directories(d);
   const fs::path log = d / "log";
   const std::string D = d.string();
-  ASSERT_EQ(run("synth --out " + D + "/corpus --trn 2 --val 1 --tst 0 --minutes 0.2 --quiet", log), 0) << read_file(log);
+  ASSERT_EQ(run("synth --out " + D + "/corpus --trn 2 --val 1 --tst 0 --minutes 0.3 --listening 1 --quiet", log), 0) << read_file(log);
   ASSERT_EQ(run("prepare --data " + D + "/corpus --out " + D + "/cache --joints upper-body-fingers", log), 0) << read_file(log);
   ASSERT_EQ(run("train --data " + D + "/cache --out " + D + "/run --epochs 1 --hidden 16 --chunk 64 --stride 32 "
                 "--min-speech 0.3 --quiet", log), 0) << read_file(log);

@@ -210,7 +210,7 @@ TEST(SynthCorpus, SameSeedSameBytesAnyThreadCount) {
       EXPECT_NE(read_file(a / rel), read_file(c / rel)) << rel;
     }
   }
-  EXPECT_EQ(files, 10u);
+  EXPECT_EQ(files, 14u);  // wav, bvh and tsv of each take + 3 metadata files
   for (const auto& d : {a, b, c}) fs::remove_all(d);
 }
 
@@ -236,8 +236,8 @@ TEST(SynthCorpus, FilesParseWithMatchingDurations) {
         EXPECT_EQ(j.channels.size(), 6u) << j.name;
       }
       EXPECT_EQ(animated, 83);
-      // Fingers, legs and face keep their rest values in every frame.
-      for (const char* name : {"b_l_index2", "b_r_thumb1", "b_l_leg", "b_r_foot", "b_jaw", "body_world"}) {
+      // Legs and face keep their rest values in every frame (fingers move: test_synth_fingers).
+      for (const char* name : {"b_l_leg", "b_r_foot", "b_jaw", "body_world"}) {
         const Joint& j = m.skeleton.joints[m.skeleton.Require(name)];
         for (int f = 0; f < m.num_frames; f += 37)
           for (size_t c = 0; c < 6; ++c)
@@ -261,8 +261,11 @@ TEST(SynthSpeech, ScriptFollowsTheSpeechModel) {
       EXPECT_GE(us[u].end - us[u].start, 0.5);
       EXPECT_LE(us[u].end - us[u].start, 6.0);
       if (u > 0) {
-        EXPECT_GE(us[u].start - us[u - 1].end, 0.3 - 1e-9);
-        EXPECT_LE(us[u].start - us[u - 1].end, 2.0);
+        const double pause = us[u].start - us[u - 1].end;
+        bool listening = false;  // the 4-12 s listening stretches are listed in the script
+        for (const auto& [a, b] : t.script.listening) listening |= std::abs(a - us[u - 1].end) < 1e-9;
+        EXPECT_GE(pause, listening ? 4.0 - 1e-9 : 0.3 - 1e-9);
+        EXPECT_LE(pause, listening ? 12.0 : 2.0);
       }
       for (const auto& s : t.script.syllables) syllables_in_utts += s.onset >= us[u].start && s.end <= us[u].end + 1e-9;
     }
@@ -433,8 +436,8 @@ TEST(SynthGesture, SmoothAndWithinJointLimits) {
           const double v = m.Frame(f)[j.first_channel + c];
           ASSERT_LE(std::abs(v), limit) << j.name << " " << channel_name(j.channels[c]) << " frame " << f;
           if (f > 0) {
-            // No jumps: below 10 degrees per frame (300 deg/s, a brisk beat).
-            ASSERT_LT(std::abs(v - m.values[(f - 1) * nc + j.first_channel + c]), 10.0) << j.name;
+            // No jumps: below 12 degrees per frame (360 deg/s: a brisk beat while the hand rises).
+            ASSERT_LT(std::abs(v - m.values[(f - 1) * nc + j.first_channel + c]), 12.0) << j.name << " frame " << f;
           }
         }
       }

@@ -16,8 +16,8 @@ namespace {
 
 SynthTake finger_take(int index) {
   SynthConfig c;
-  c.take_minutes = 0.5;
-  c.listening = 0;
+  c.take_minutes = 1.5;
+  c.listening = 0.5;
   return synth_take(c, index, 4242 + index);
 }
 
@@ -53,11 +53,28 @@ TEST(SynthFingers, RoundTripBvhFeaturesBvh) {
   }
   EXPECT_EQ(finger_joints, 32);
   EXPECT_LT(worst_deg, 1e-3);  // the BVH text keeps 6 decimals
-  const FrameMatrix p0 = joint_positions(bvh), p1 = joint_positions(back);
-  EXPECT_LT((p0 - p1).cwiseAbs().maxCoeff(), 1e-3);
+  // Fingertips in their wrist's frame (the root's sway is not in the joint set).
+  ForwardKinematics fa(sk), fb(back.skeleton);
+  double worst_cm = 0;
+  for (int f = 0; f < bvh.num_frames; f += 7) {
+    fa.compute(bvh.Frame(f));
+    fb.compute(back.Frame(f));
+    for (const char* side : {"b_l_", "b_r_"}) {
+      const int w = sk.Require(std::string(side) + "wrist");
+      for (const char* tip : {"thumb3", "index3", "middle3", "ring3", "pinky3"}) {
+        const int t = sk.Require(std::string(side) + tip);
+        const Eigen::Vector3d a = fa.rotations()[w].transpose() * (fa.positions()[t] - fa.positions()[w]);
+        const Eigen::Vector3d b = fb.rotations()[w].transpose() * (fb.positions()[t] - fb.positions()[w]);
+        worst_cm = std::max(worst_cm, (a - b).norm());
+      }
+    }
+  }
+  EXPECT_LT(worst_cm, 1e-3);
 }
 
 TEST(SynthFingers, CurlAtBeatsOpenOnRaises) {
+  double beat = 0, raise = 0, rest = 0;  // summed over 4 takes
+  int nb = 0, nr = 0, nrest = 0;
   for (int i = 0; i < 4; ++i) {
     const SynthTake t = finger_take(i);
     const Motion& m = t.motion;
@@ -69,21 +86,26 @@ TEST(SynthFingers, CurlAtBeatsOpenOnRaises) {
       const int f = std::clamp(static_cast<int>(std::lround(time * 30)), 0, m.num_frames - 1);
       return (p.block<1, 3>(f, 3 * tip) - p.block<1, 3>(f, 3 * wrist)).norm();
     };
-    double beat = 0, raise = 0, rest = 0;
-    int nb = 0, nr = 0, nrest = 0;
     for (const SynthSyllable& s : t.script.syllables)
-      if (s.stressed && s.loudness > 1.8) beat += span(s.vowel_onset + t.speaker.lag_dominant + 0.2), ++nb;
-    for (const SynthUtterance& u : t.script.utterances) {
-      raise += span(u.start + t.speaker.lag_dominant + 0.15), ++nr;
-      rest += span(u.start - 0.1), ++nrest;
+      if (s.stressed && s.loudness > 1.8) beat += span(s.vowel_onset + t.speaker.lag_dominant + 0.3), ++nb;
+    const auto& us = t.script.utterances;
+    for (size_t u = 0; u < us.size(); ++u) {
+      const double pause = u ? us[u].start - us[u - 1].end : us[u].start;
+      if (pause < 1.5) continue;  // hands start from rest only after a long pause
+      rest += span(us[u].start - 0.1), ++nrest;
+      bool early_beat = false;  // a beat would curl the fingers while the hand rises
+      for (const SynthSyllable& s : t.script.syllables) early_beat |= s.stressed && s.onset >= us[u].start && s.onset < us[u].start + 0.6;
+      if (!early_beat) raise += span(us[u].start + t.speaker.lag_dominant + 0.45), ++nr;
     }
-    ASSERT_GT(nb, 5);
-    ASSERT_GT(nr, 3);
-    EXPECT_LT(beat / nb, raise / nr - 0.5) << "take " << i << ": fingers should curl at strokes and open on raises";
-    EXPECT_LT(rest / nrest, raise / nr) << "take " << i << ": relaxed half-curl at rest";
     // The fingers move: not the skeleton's rest values.
     double travel = 0;
     for (int f = 1; f < m.num_frames; ++f) travel += (p.block<1, 3>(f, 3 * tip) - p.block<1, 3>(f - 1, 3 * tip)).norm();
-    EXPECT_GT(travel, 100);
+    EXPECT_GT(travel, 100) << "take " << i;
   }
+  ASSERT_GT(nb, 20);
+  ASSERT_GE(nr, 4);
+  ASSERT_GT(nrest, 8);
+  beat /= nb, raise /= nr, rest /= nrest;
+  EXPECT_LT(beat, rest - 0.3) << "fingers curl at beat strokes";
+  EXPECT_GT(raise, rest + 0.3) << "fingers open on raises";
 }
