@@ -141,7 +141,7 @@ void run_demo(const DemoConfig& c) {
     s.step("Generate gestures for espeak-ng speech", {"generate", "--model", model, "--audio", wav, "--out", (o / "generated/espeak.bvh").string()});
   }
   s.step("Evaluate against the held-out ground truth", {"evaluate", "--pred", (o / "generated/val").string(), "--gt",
-         (o / "corpus/val/bvh").string(), "--json", (o / "evaluation.json").string()});
+         (o / "corpus/val/bvh").string(), "--speech", (o / "corpus/val").string(), "--json", (o / "evaluation.json").string()});
   const std::string take = "val_2022_v1_000";
   const std::string gen = (o / "generated/val" / (take + ".bvh")).string();
   const std::string gt = (o / "corpus/val/bvh" / (take + ".bvh")).string();

@@ -319,7 +319,7 @@ TEST(SynthGesture, WristSpeedFollowsRecentAudioEnergy) {
   const double r_now = correlation(energy_now, speed);
   RecordProperty("correlation_lagged", std::to_string(r));
   RecordProperty("correlation_now", std::to_string(r_now));
-  EXPECT_GT(r, 0.25) << "correlation " << r;  // measured 0.35 (default seed, 4 one-minute takes)
+  EXPECT_GT(r, 0.25) << "correlation " << r;  // measured 0.44 (default seed, 4 one-minute takes)
   // Gestures follow the audio with a lag: the current frame's energy explains less.
   EXPECT_GT(r, r_now + 0.1) << r << " vs " << r_now;
 }
