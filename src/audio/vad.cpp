@@ -38,7 +38,8 @@ void frame_shape(const float* mel_db, int n_mels, double& energy_db, double& fla
   flatness_db = mean_db / n_mels - 10.0 * std::log10(std::max(sum / n_mels, 1e-30));
 }
 
-// Candidates must last min_onset frames to start; speech then holds `hangover` frames.
+// Candidates must last min_onset frames to start speech; within speech (the hangover) any
+// candidate continues it; speech holds `hangover` frames after the last candidate.
 std::vector<uint8_t> smooth(const std::vector<uint8_t>& cand, const VadConfig& v) {
   const size_t n = cand.size();
   std::vector<uint8_t> out(n, 0);
@@ -47,7 +48,7 @@ std::vector<uint8_t> smooth(const std::vector<uint8_t>& cand, const VadConfig& v
     run = cand[f] ? run + 1 : 0;
     if (run == static_cast<size_t>(v.min_onset))
       std::fill(out.begin() + static_cast<std::ptrdiff_t>(f + 1 - run), out.begin() + static_cast<std::ptrdiff_t>(f + 1), 1);
-    if (run >= static_cast<size_t>(v.min_onset)) {
+    if (run >= static_cast<size_t>(v.min_onset) || (cand[f] && out[f])) {
       const size_t end = std::min(n, f + 1 + static_cast<size_t>(v.hangover));
       std::fill(out.begin() + static_cast<std::ptrdiff_t>(f), out.begin() + static_cast<std::ptrdiff_t>(end), 1);
     }

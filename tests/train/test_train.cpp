@@ -434,10 +434,11 @@ TEST(Train, LearnsWellBelowTheMeanPoseBaseline) {
   c.epochs = 25;  // 6 batches an epoch: 150 steps
   const TrainResult r = train_model(c);
   ASSERT_TRUE(r.metrics.back().val);
-  // The synthetic motion has an audio-independent sway, so free-running val MSE cannot reach 0;
-  // measured about 0.69 of the baseline here (train about 0.63).
+  // The synthetic motion has an audio-independent sway, and which hand an utterance uses is
+  // random (docs/synth.md), so free-running val MSE cannot reach 0; measured about 0.81 of the
+  // baseline here (0.69 before the hands were used unevenly; longer training overfits).
   const double val_mse = r.metrics.back().val->mse, trn_mse = r.metrics.back().train.mse;
-  EXPECT_LT(val_mse, 0.8 * val_base) << "val mse " << val_mse << ", baseline " << val_base;
+  EXPECT_LT(val_mse, 0.87 * val_base) << "val mse " << val_mse << ", baseline " << val_base;
   EXPECT_LT(trn_mse, 0.75 * trn_base) << "train mse " << trn_mse << ", baseline " << trn_base;
   EXPECT_LT(r.metrics.back().train.total, 0.5 * r.metrics.front().train.total);
 }
