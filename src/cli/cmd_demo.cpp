@@ -157,7 +157,7 @@ void run_demo(const DemoConfig& c) {
          {"fgd", "train", "--data", (o / "corpus").string(), "--out", fgd, "--seed", seed});
   s.step("Evaluate against the held-out ground truth, beside the baselines",
          {"evaluate", "--pred", (o / "generated/val").string(), "--gt", (o / "corpus/val/bvh").string(), "--fgd", fgd,
-          "--audio", (o / "corpus/val/wav").string(), "--baselines", "--json", (o / "evaluation.json").string()});
+          "--audio", (o / "corpus/val/wav").string(), "--baselines", "--speech", (o / "corpus/val").string(), "--json", (o / "evaluation.json").string()});
   const std::string take = "val_2022_v1_000";
   const std::string gen = (o / "generated/val" / (take + ".bvh")).string();
   const std::string gt = (o / "corpus/val/bvh" / (take + ".bvh")).string();

@@ -182,7 +182,9 @@ TEST(SynthCorpus, LayoutIsExactlyGenea) {
       "trn/", "trn/wav/", "trn/bvh/", "trn/tsv/", "val/", "val/wav/", "val/bvh/", "val/tsv/", "tst/", "tst/wav/",
       "tst/tsv/", "trn/wav/trn_2022_v1_000.wav", "trn/wav/trn_2022_v1_001.wav", "trn/bvh/trn_2022_v1_000.bvh",
       "trn/bvh/trn_2022_v1_001.bvh", "val/wav/val_2022_v1_000.wav", "val/bvh/val_2022_v1_000.bvh",
-      "tst/wav/tst_2022_v1_000.wav", "trn_metadata.csv", "val_metadata.csv", "tst_metadata.csv"};
+      "tst/wav/tst_2022_v1_000.wav", "trn/tsv/trn_2022_v1_000.tsv", "trn/tsv/trn_2022_v1_001.tsv",
+      "val/tsv/val_2022_v1_000.tsv", "tst/tsv/tst_2022_v1_000.tsv", "trn_metadata.csv", "val_metadata.csv",
+      "tst_metadata.csv"};
   EXPECT_EQ(listing(d), expected);
   const std::string meta = read_file(d / "trn_metadata.csv");
   EXPECT_EQ(meta.rfind("prefix,speaker_id,", 0), 0u);
@@ -208,7 +210,7 @@ TEST(SynthCorpus, SameSeedSameBytesAnyThreadCount) {
       EXPECT_NE(read_file(a / rel), read_file(c / rel)) << rel;
     }
   }
-  EXPECT_EQ(files, 10u);
+  EXPECT_EQ(files, 14u);  // wav, bvh and tsv of each take + 3 metadata files
   for (const auto& d : {a, b, c}) fs::remove_all(d);
 }
 
@@ -234,8 +236,8 @@ TEST(SynthCorpus, FilesParseWithMatchingDurations) {
         EXPECT_EQ(j.channels.size(), 6u) << j.name;
       }
       EXPECT_EQ(animated, 83);
-      // Fingers, legs and face keep their rest values in every frame.
-      for (const char* name : {"b_l_index2", "b_r_thumb1", "b_l_leg", "b_r_foot", "b_jaw", "body_world"}) {
+      // Legs and face keep their rest values in every frame (fingers move: test_synth_fingers).
+      for (const char* name : {"b_l_leg", "b_r_foot", "b_jaw", "body_world"}) {
         const Joint& j = m.skeleton.joints[m.skeleton.Require(name)];
         for (int f = 0; f < m.num_frames; f += 37)
           for (size_t c = 0; c < 6; ++c)
@@ -259,8 +261,11 @@ TEST(SynthSpeech, ScriptFollowsTheSpeechModel) {
       EXPECT_GE(us[u].end - us[u].start, 0.5);
       EXPECT_LE(us[u].end - us[u].start, 6.0);
       if (u > 0) {
-        EXPECT_GE(us[u].start - us[u - 1].end, 0.3 - 1e-9);
-        EXPECT_LE(us[u].start - us[u - 1].end, 2.0);
+        const double pause = us[u].start - us[u - 1].end;
+        bool listening = false;  // the 4-12 s listening stretches are listed in the script
+        for (const auto& [a, b] : t.script.listening) listening |= std::abs(a - us[u - 1].end) < 1e-9;
+        EXPECT_GE(pause, listening ? 4.0 - 1e-9 : 0.3 - 1e-9);
+        EXPECT_LE(pause, listening ? 12.0 : 2.0);
       }
       for (const auto& s : t.script.syllables) syllables_in_utts += s.onset >= us[u].start && s.end <= us[u].end + 1e-9;
     }
@@ -314,7 +319,7 @@ TEST(SynthGesture, WristSpeedFollowsRecentAudioEnergy) {
   const double r_now = correlation(energy_now, speed);
   RecordProperty("correlation_lagged", std::to_string(r));
   RecordProperty("correlation_now", std::to_string(r_now));
-  EXPECT_GT(r, 0.25) << "correlation " << r;  // measured 0.35 (default seed, 4 one-minute takes)
+  EXPECT_GT(r, 0.25) << "correlation " << r;  // measured 0.44 (default seed, 4 one-minute takes)
   // Gestures follow the audio with a lag: the current frame's energy explains less.
   EXPECT_GT(r, r_now + 0.1) << r << " vs " << r_now;
 }
@@ -424,13 +429,15 @@ TEST(SynthGesture, SmoothAndWithinJointLimits) {
       for (size_t c = 0; c < j.channels.size(); ++c) {
         if (!is_rotation(j.channels[c])) continue;
         const bool arm = j.name.find("_arm") != std::string::npos || j.name.find("forearm") != std::string::npos;
-        const double limit = arm ? 135 : 25;  // arm bones swing, the trunk and head only lean
+        bool finger = false;
+        for (const char* f : {"thumb", "index", "middle", "ring", "pinky"}) finger |= j.name.find(f) != std::string::npos;
+        const double limit = arm ? 135 : finger ? 90 : 25;  // arm bones swing, fingers curl, the trunk and head only lean
         for (int f = 0; f < m.num_frames; ++f) {
           const double v = m.Frame(f)[j.first_channel + c];
           ASSERT_LE(std::abs(v), limit) << j.name << " " << channel_name(j.channels[c]) << " frame " << f;
           if (f > 0) {
-            // No jumps: below 10 degrees per frame (300 deg/s, a brisk beat).
-            ASSERT_LT(std::abs(v - m.values[(f - 1) * nc + j.first_channel + c]), 10.0) << j.name;
+            // No jumps: below 12 degrees per frame (360 deg/s: a brisk beat while the hand rises).
+            ASSERT_LT(std::abs(v - m.values[(f - 1) * nc + j.first_channel + c]), 12.0) << j.name << " frame " << f;
           }
         }
       }

@@ -22,7 +22,7 @@ const std::string kData = TG_TEST_DATA;
 const Motion& source() {
   static const Motion m = [] {
     SynthConfig c;
-    c.take_minutes = 0.05;
+    c.take_minutes = 0.5;  // long enough that both hands gesture (utterances may use one hand)
     return synth_take(c, 1, 99).motion;
   }();
   return m;
