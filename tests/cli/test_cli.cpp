@@ -10,34 +10,15 @@
 #include <sstream>
 #include <string>
 
+#include "cli_run.hpp"
 #include "transgesture/version.hpp"
 
 namespace fs = std::filesystem;
+using namespace transgesture::test;
 
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-CliRun cli(const std::string& args) {
-  const fs::path d = fs::temp_directory_path() / ("tg_cli_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  const std::string cmd = std::string("'") + TG_CLI_PATH + "' " + args + " </dev/null >'" + (d / "out").string() +
-                          "' 2>'" + (d / "err").string() + "'";
-  const int rc = std::system(cmd.c_str());
-  CliRun r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(d / "out"), slurp(d / "err")};
-  fs::remove_all(d);
-  return r;
-}
+CliRun cli(const std::string& args) { return run_cli(args); }
 
 int lines(const std::string& s) {
   int n = 0;

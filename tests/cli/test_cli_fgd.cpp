@@ -11,24 +11,14 @@
 #include <sstream>
 #include <string>
 
+#include "cli_run.hpp"
 #include "eval/frechet.hpp"
 #include "util/npy.hpp"
 
 namespace fs = std::filesystem;
+using namespace transgesture::test;
 
 namespace {
-
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 const fs::path& dir() {
   static const fs::path d = [] {
@@ -40,12 +30,7 @@ const fs::path& dir() {
   return d;
 }
 
-CliRun cli(const std::string& args) {
-  const std::string cmd = std::string("cd '") + dir().string() + "' && '" + TG_CLI_PATH + "' " + args +
-                          " </dev/null >out.txt 2>err.txt";
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(dir() / "out.txt"), slurp(dir() / "err.txt")};
-}
+CliRun cli(const std::string& args) { return run_cli(args, dir()); }
 
 }  // namespace
 

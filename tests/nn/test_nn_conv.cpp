@@ -10,38 +10,12 @@
 #include "nn/conv.hpp"
 #include "transgesture/error.hpp"
 #include "util/npy.hpp"
+#include "fd_check.hpp"
 
 using namespace transgesture::nn;
-using Vec = std::vector<double>;
+using namespace transgesture::nn::test;
 
 namespace {
-
-Vec randn(size_t n, std::mt19937_64& rng, double s = 1.0) {
-  std::normal_distribution<double> nd(0, s);
-  Vec v(n);
-  for (auto& x : v) x = nd(rng);
-  return v;
-}
-
-double dot(const Vec& a, const Vec& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
-
-void expect_fd(Vec& v, const Vec& grad, const std::function<double()>& f, const char* what) {
-  ASSERT_EQ(v.size(), grad.size());
-  for (size_t i = 0; i < v.size(); ++i) {
-    const double keep = v[i], h = 1e-6;
-    v[i] = keep + h;
-    const double fp = f();
-    v[i] = keep - h;
-    const double fm = f();
-    v[i] = keep;
-    const double num = (fp - fm) / (2 * h);
-    EXPECT_NEAR(grad[i], num, 1e-6 * (1 + std::abs(num))) << what << "[" << i << "]";
-  }
-}
 
 Vec golden(const std::string& name) {
   return transgesture::read_npy(std::string(TG_TEST_DATA) + "/fgd/" + name + ".npy").data;
