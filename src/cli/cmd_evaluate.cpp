@@ -60,7 +60,8 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_flag("--baselines", a->field.baselines, "Also score the baselines: mean pose, shifted and mismatched ground truth");
   c->add_option("--speech", a->speech,
                 "Folder with each clip's speech: STEM.tsv (GENEA word timings) or STEM.wav (voice-activity "
-                "detector), or tsv/ and wav/ subfolders, e.g. a GENEA split folder; splits the activity measures");
+                "detector), or tsv/ and wav/ subfolders, e.g. a GENEA split folder; splits the activity measures")
+      ->check(CLI::ExistingDirectory);
   c->add_option("--active-speed", a->config.active_speed, "Wrist speed (cm/s) above which a frame gesticulates (default 10)");
   c->callback([a] { run(*a); });
 });

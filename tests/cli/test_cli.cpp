@@ -45,7 +45,8 @@ TEST(Cli, HelpExitsZero) {
 
 TEST(Cli, UsageErrorsExitTwoWithOneLine) {
   for (const char* args : {"", "frobnicate", "generate --bogus-option", "generate --model",
-                           "bvh", "bvh info", "train --epochs many --data x --out y"}) {
+                           "bvh", "bvh info", "train --epochs many --data x --out y",
+                           "evaluate --pred x --gt y --speech /nonexistent-speech-dir"}) {
     const CliRun r = cli(args);
     EXPECT_EQ(r.status, 2) << "'" << args << "': " << r.err;
     EXPECT_EQ(lines(r.err), 1) << "'" << args << "': " << r.err;
