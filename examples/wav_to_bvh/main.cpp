@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   try {
     const transgesture::Generator gen = transgesture::Generator::Load(argv[1]);
     const int frames = transgesture::generate_file(gen, argv[2], argv[3]);
-    std::printf("%s: %d frames at %g fps\n", argv[3], frames, gen.FrameRate());
+    std::printf("%s: %d frames at %g fps\n", argv[3], frames, gen.CaptureFrameRate());  // the capture rate
     return 0;
   } catch (const transgesture::Error& e) {  // every library failure, naming what failed
     std::fprintf(stderr, "wav_to_bvh: %s\n", e.what());

@@ -4,7 +4,8 @@
 //   using namespace transgesture;
 //
 //   const Generator gen = Generator::Load("model.safetensors");  // immutable, share across threads
-//   // Offline: a WAV file to a BVH file (the stream below, run to the end).
+//   // Offline: a WAV file to a BVH file (the stream below, run to the end), at the frame rate
+//   // of the capture the model was trained on (resampled from FrameRate()).
 //   generate_file(gen, "speech.wav", "gesture.bvh");
 //   // Live: feed audio in any chunk size, take BVH frames as they become ready.
 //   Stream s = gen.CreateStream();
@@ -92,7 +93,10 @@ class Generator {
   const std::vector<int>& PredictedJoints() const;   // joint indices into GetSkeleton(), output order
   int NumChannels() const;                           // BVH values per frame
   int OutputDim() const;                             // network outputs per frame (3 x joints)
-  double FrameRate() const;                          // frames per second
+  double FrameRate() const;                          // frames per second (streams, raw outputs)
+  // Frame rate of the motion capture the model was trained on (its first training take; the
+  // model rate for files from before it was recorded): generate_file's default BVH rate.
+  double CaptureFrameRate() const;
   int SampleRate() const;                            // rate of the features (input is resampled)
   // Samples past a frame's centre its features need, and frames of smoothing look-ahead; the
   // algorithmic latency in seconds is LookaheadSeconds().
@@ -167,22 +171,34 @@ class Stream {
 
 struct Generated {
   Motion motion;           // full BVH at the model's frame rate on the model's skeleton
+                           // (output_motion() gives it at the capture rate)
   std::vector<float> raw;  // [frames, OutputDim()]: network output, normalised, unsmoothed
 };
 
 // `name` is used in error messages. Throws Error if the audio has no samples.
 Generated generate(const Generator& gen, const Audio& audio, const std::string& name = "audio");
 
-// Reads `wav`, writes `out_bvh` (and `raw_npy` unless empty), atomically. Returns frames.
-int generate_file(const Generator& gen, const std::filesystem::path& wav,
-                  const std::filesystem::path& out_bvh, const std::filesystem::path& raw_npy = {});
+// BVH frame rate of the files below: `fps` in (0, 1000], or kCaptureFps for the model's
+// CaptureFrameRate(). Motion at another rate than the model's is resampled (every k-th frame
+// for an integer ratio down, else slerp between neighbouring frames); FrameRate() gives the
+// model rate itself.
+inline constexpr double kCaptureFps = 0;
+// `generated` (at the model rate) at `fps` (kCaptureFps: gen.CaptureFrameRate()); throws
+// Error for a rate outside (0, 1000].
+Motion output_motion(const Generator& gen, const Motion& generated, double fps = kCaptureFps);
 
-// Every *.wav (case-insensitive) of `in_dir`, in name order, to out_dir/<stem>.bvh (and
-// <stem>.npy with raw), on `threads` workers (0: one per core) with progress on stderr. A
-// file that fails is reported and skipped; returns the number that failed (the first error
+// Reads `wav`, writes `out_bvh` at `fps` (and `raw_npy`, at the model rate, unless empty),
+// atomically. Returns the frames of the BVH.
+int generate_file(const Generator& gen, const std::filesystem::path& wav,
+                  const std::filesystem::path& out_bvh, const std::filesystem::path& raw_npy = {},
+                  double fps = kCaptureFps);
+
+// Every *.wav (case-insensitive) of `in_dir`, in name order, to out_dir/<stem>.bvh at `fps`
+// (and <stem>.npy with raw), on `threads` workers (0: one per core) with progress on stderr.
+// A file that fails is reported and skipped; returns the number that failed (the first error
 // message in `first_error`).
 int generate_folder(const Generator& gen, const std::filesystem::path& in_dir,
                     const std::filesystem::path& out_dir, bool raw, int threads,
-                    std::string* first_error = nullptr);
+                    std::string* first_error = nullptr, double fps = kCaptureFps);
 
 }  // namespace transgesture

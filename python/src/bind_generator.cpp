@@ -32,11 +32,13 @@ struct PyStream {
   std::shared_ptr<PyGenerator> owner;
 };
 
-// Offline output: the motion (frames viewed in place as .frames) and the raw network output.
+// Offline output: the motion (frames viewed in place as .frames) and the raw network output,
+// both at the model's rate; `gen` resamples for to_bvh (the capture rate by default).
 struct Result {
   tg::Motion motion;
   std::vector<float> raw;
   int output_dim = 0;
+  std::shared_ptr<const tg::Generator> gen;
 };
 
 constexpr int kBatchCapacity = 32;
@@ -72,6 +74,7 @@ py::dict info(const PyGenerator& g) {
   d["joints"] = joints;
   d["channels"] = channels;
   d["fps"] = gen.FrameRate();
+  d["capture_fps"] = gen.CaptureFrameRate();
   d["sample_rate"] = gen.SampleRate();
   d["latency_seconds"] = gen.LookaheadSeconds();
   d["output_dim"] = gen.OutputDim();
@@ -123,12 +126,14 @@ Result generate(const PyGenerator& g, const py::object& audio, const py::object&
     const auto path = audio.cast<std::filesystem::path>();
     py::gil_scoped_release nogil;
     tg::Generated out = tg::generate(g.gen, tg::read_audio(path), path.string());
-    return Result{std::move(out.motion), std::move(out.raw), g.gen.OutputDim()};
+    return Result{std::move(out.motion), std::move(out.raw), g.gen.OutputDim(), std::make_shared<tg::Generator>(g.gen)};
   }
   const auto a = audio_array(audio, "audio");
   const int r = checked_rate(rate, "generate");
   py::gil_scoped_release nogil;
-  return generate_samples(g.gen, a.data(), size_t(a.size()), r);
+  Result res = generate_samples(g.gen, a.data(), size_t(a.size()), r);
+  res.gen = std::make_shared<tg::Generator>(g.gen);
+  return res;
 }
 
 py::object get_frames(PyStream& ps, const py::object& max_frames, bool raw) {
@@ -192,10 +197,12 @@ void bind_generator(py::module_& m) {
       .def_property_readonly("fps", [](const Result& r) { return r.motion.FrameRate(); })
       .def_property_readonly("num_frames", [](const Result& r) { return r.motion.num_frames; })
       .def_property_readonly("bvh", [](const Result& r) { return PyBvh{r.motion}; })
-      .def("to_bvh", [](const Result& r, const std::filesystem::path& p) {
+      .def("to_bvh", [](const Result& r, const std::filesystem::path& p, const py::object& fps) {
+        const double f = fps.is_none() ? tg::kCaptureFps : fps.cast<double>();
         py::gil_scoped_release nogil;
-        tg::write_bvh(p, r.motion);
-      }, py::arg("path"))
+        tg::write_bvh(p, tg::output_motion(*r.gen, r.motion, f));
+      }, py::arg("path"), py::arg("fps") = py::none(),
+         "Writes the BVH at `fps` (default: the frame rate of the capture the model was trained on)")
       .def("__len__", [](const Result& r) { return r.motion.num_frames; })
       .def("__repr__", [](const Result& r) {
         return "<transgesture.Result " + std::to_string(r.motion.num_frames) + " frames at " +

@@ -33,6 +33,13 @@ def test_generate_equals_cli(gen, model, wav, cli, tmp_path):
     assert np.array_equal(tg.read_bvh(mine).values, ref.values)
     assert np.array_equal(np.load(raw), out.raw)
     assert out.fps == pytest.approx(gen.info["fps"])
+    # to_bvh writes the capture rate (here the model's own) unless given another.
+    assert gen.info["capture_fps"] == pytest.approx(gen.info["fps"])
+    out.to_bvh(mine, fps=60)
+    assert tg.read_bvh(mine).fps == pytest.approx(60)
+    assert len(tg.read_bvh(mine).values) == 2 * out.num_frames - 1
+    with pytest.raises(Exception, match="fps"):
+        out.to_bvh(tmp_path / "bad.bvh", fps=-1)
 
 
 def test_samples_equal_path(gen, wav):

@@ -47,7 +47,8 @@ class Bvh:
     def copy(self) -> "Bvh": ...
 
 class Result:
-    """Output of Generator.generate: the BVH frames the CLI's `generate` writes."""
+    """Output of Generator.generate: the BVH frames the CLI's `generate` makes, at the model's
+    rate (info["fps"]); to_bvh writes them at the capture rate, as the CLI does."""
     @property
     def frames(self) -> npt.NDArray[np.float64]:
         """[frames, channels] BVH channel values, a view into this object (no copy)."""
@@ -61,8 +62,11 @@ class Result:
     @property
     def bvh(self) -> Bvh:
         """A copy of the motion as a Bvh (on the model's skeleton)."""
-    def to_bvh(self, path: PathLike) -> None:
-        """Writes the motion as a BVH file (atomically), exactly as the CLI does."""
+    def to_bvh(self, path: PathLike, fps: Optional[float] = None) -> None:
+        """Writes the motion as a BVH file (atomically), exactly as the CLI does: at `fps`
+        (0 < fps <= 1000), by default the frame rate of the capture the model was trained on
+        (info["capture_fps"]), resampled from the model's rate (every k-th frame for an integer
+        ratio down, else slerp)."""
     def __len__(self) -> int: ...
 
 class Stream:
@@ -120,7 +124,8 @@ class Generator:
     @property
     def info(self) -> Dict[str, Any]:
         """joints (predicted joint names, output order), channels ("joint.Channel" in frame
-        order), fps, sample_rate, latency_seconds, output_dim, num_channels, precision,
+        order), fps (the model's frame rate), capture_fps (the training capture's, to_bvh's
+        default), sample_rate, latency_seconds, output_dim, num_channels, precision,
         smoothing, smoothing_window, smoothing_order, lookahead (frames),
         feature_lookahead_samples."""
     @property

@@ -1,7 +1,10 @@
-// `transgesture generate --model M --audio IN.wav --out OUT.bvh [--raw-out OUT.npy]
+// `transgesture generate --model M --audio IN.wav --out OUT.bvh [--raw-out OUT.npy] [--fps F|model]
 //  [--smoothing-window 13 --smoothing-order 3 | --no-smoothing] [--precision fp32]`;
 // `--audio DIR --out DIR` does every WAV of a folder in parallel, with progress.
+// The BVH is at the training capture's frame rate unless --fps says otherwise.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -12,10 +15,19 @@
 
 namespace {
 struct Options {
-  std::string model, audio, out, raw_out, precision = "fp32";
+  std::string model, audio, out, raw_out, precision = "fp32", fps;
   int window = 13, order = 3, threads = 0;
   bool no_smoothing = false;
 };
+
+// --fps: "model", or a number in (0, 1000]; empty = the capture rate.
+double parse_fps(const std::string& s, double model_fps) {
+  if (s.empty()) return transgesture::kCaptureFps;
+  if (s == "model") return model_fps;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  return end != s.c_str() && *end == 0 && std::isfinite(v) && v > 0 && v <= 1000 ? v : -1;
+}
 
 transgesture::cli::Register reg([](CLI::App& app) {
   auto* c = app.add_subcommand("generate", "Speech audio -> gesture BVH (a file, or every WAV of a folder)");
@@ -26,6 +38,12 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--raw-out", opt->raw_out,
                 "Network outputs (normalised, before smoothing) [frames, D] float32 .npy; with a folder: any "
                 "non-empty value writes <stem>.npy next to each BVH");
+  c->add_option("--fps", opt->fps,
+                "BVH frame rate: a number in (0, 1000], or 'model' for the model's rate; default: the frame "
+                "rate of the capture the model was trained on (--raw-out stays at the model's rate)")
+      ->check([](const std::string& s) {
+        return parse_fps(s, 1) > 0 ? std::string() : "--fps must be a number in (0, 1000] or 'model', got '" + s + "'";
+      });
   c->add_option("--smoothing-window", opt->window, "Savitzky-Golay window (odd)");
   c->add_option("--smoothing-order", opt->order, "Savitzky-Golay polynomial order");
   auto* ns = c->add_flag("--no-smoothing", opt->no_smoothing, "Write the de-normalised network output as is");
@@ -42,14 +60,16 @@ transgesture::cli::Register reg([](CLI::App& app) {
     go.smoothing_window = opt->window;
     go.smoothing_order = opt->order;
     const Generator gen = Generator::Load(opt->model, go);
+    const double fps = parse_fps(opt->fps, gen.FrameRate());
     if (fs::is_directory(opt->audio)) {
       std::string first;
-      const int failed = generate_folder(gen, opt->audio, opt->out, !opt->raw_out.empty(), opt->threads, &first);
+      const int failed = generate_folder(gen, opt->audio, opt->out, !opt->raw_out.empty(), opt->threads, &first, fps);
       if (failed) fail(opt->audio, std::to_string(failed) + " file(s) failed; first: " + first);
       return;
     }
-    const int frames = generate_file(gen, opt->audio, opt->out, opt->raw_out);
-    std::printf("%s: %d frames at %g fps -> %s\n", opt->audio.c_str(), frames, gen.FrameRate(), opt->out.c_str());
+    const int frames = generate_file(gen, opt->audio, opt->out, opt->raw_out, fps);
+    std::printf("%s: %d frames at %g fps -> %s\n", opt->audio.c_str(), frames,
+                fps == kCaptureFps ? gen.CaptureFrameRate() : fps, opt->out.c_str());
   });
 });
 }  // namespace

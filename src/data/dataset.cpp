@@ -1,6 +1,7 @@
 #include "data/dataset.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -118,6 +119,8 @@ DatasetCache read_cache(const fs::path& dir) {
     fail(where, std::string("field 'mfcc': ") + e.what());
   }
   c.fps = field<double>(j, "fps", where);
+  c.source_fps = j.contains("source_fps") ? field<double>(j, "source_fps", where) : c.fps;  // older caches
+  if (!(c.source_fps > 0) || !std::isfinite(c.source_fps)) fail(where, "field 'source_fps' must be positive and finite");
   c.joints = field<std::vector<std::string>>(j, "joints", where);
   const json stats = field<json>(j, "stats", where);
   c.input_mean = field<std::vector<double>>(field<json>(stats, "input", where), "mean", where + ": stats.input");

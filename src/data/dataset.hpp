@@ -3,7 +3,8 @@
 //
 // Cache layout (CACHE/):
 //   index.json                   takes, frame counts, feature settings, joint list,
-//                                normalisation statistics, skeleton + template pose (BVH text)
+//                                normalisation statistics, skeleton + template pose (BVH text),
+//                                source_fps (the reference take's capture frame rate)
 //   <split>/<take>.mfcc.npy      float32 [frames, n_mfcc], raw (not standardised)
 //   <split>/<take>.motion.npy    float32 [frames, 3·joints] exp maps, raw (not normalised)
 //   <split>/<take>.speech.npy    float32 [frames], 1 = speech (GENEA tsv words, else VAD)
@@ -82,6 +83,7 @@ struct DatasetCache {
   std::filesystem::path dir;
   MfccConfig mfcc;
   double fps = 30.0;
+  double source_fps = 30.0;  // capture rate of the reference (first trn) take; older caches: fps
   std::vector<std::string> joints;
   std::vector<double> input_mean, input_std;  // per MFCC coefficient, trn
   NormStats output_stats;                     // per motion dimension, trn

@@ -283,7 +283,7 @@ PrepareReport prepare_dataset(const PrepareConfig& config) {
   if (cache.split("trn").empty()) fail(config.data.string(), "no training take could be prepared");
 
   const Stats st = trn_stats(cache);
-  json index = {{"version", 1}, {"fps", config.fps}, {"mfcc", mfcc_json}, {"joints", cache.joints},
+  json index = {{"version", 1}, {"fps", config.fps}, {"source_fps", s.reference.FrameRate()}, {"mfcc", mfcc_json}, {"joints", cache.joints},
                 {"joint_set", config.joints}, {"source", fs::absolute(config.data).string()},
                 {"layout", scan.name}, {"split", scan.split}};
   index["stats"] = {{"input", {{"mean", st.in_mean}, {"std", st.in_std}}}, {"output", st.out.to_json()}};

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cmath>
 #include <mutex>
 
+#include "motion/motion_features.hpp"
 #include "transgesture/error.hpp"
 #include "util/npy.hpp"
 #include "util/parallel.hpp"
@@ -57,16 +59,36 @@ Generated generate(const Generator& gen, const Audio& audio, const std::string& 
   return g;
 }
 
-int generate_file(const Generator& gen, const fs::path& wav, const fs::path& out_bvh, const fs::path& raw_npy) {
+namespace {
+double output_fps(const Generator& gen, double fps) {
+  if (fps == kCaptureFps) return gen.CaptureFrameRate();
+  if (!(fps > 0 && fps <= 1000) || !std::isfinite(fps))
+    fail("generate.fps", "must be in (0, 1000], got " + std::to_string(fps));
+  return fps;
+}
+}  // namespace
+
+Motion output_motion(const Generator& gen, const Motion& generated, double fps) {
+  const double f = output_fps(gen, fps);
+  // Within the BVH frame-time precision, the model rate is written as is.
+  if (std::abs(f - generated.FrameRate()) <= 1e-6 * f) return generated;
+  return resample_motion(generated, f);
+}
+
+int generate_file(const Generator& gen, const fs::path& wav, const fs::path& out_bvh, const fs::path& raw_npy,
+                  double fps) {
+  output_fps(gen, fps);  // a bad rate fails before the work
   const Audio audio = read_audio(wav);
   const Generated g = generate(gen, audio, wav.string());
-  write_bvh(out_bvh, g.motion);
+  const Motion out = output_motion(gen, g.motion, fps);
+  write_bvh(out_bvh, out);
   if (!raw_npy.empty()) write_npy(raw_npy, g.raw.data(), size_t(g.motion.num_frames), size_t(gen.OutputDim()));
-  return g.motion.num_frames;
+  return out.num_frames;
 }
 
 int generate_folder(const Generator& gen, const fs::path& in_dir, const fs::path& out_dir, bool raw,
-                    int threads, std::string* first_error) {
+                    int threads, std::string* first_error, double fps) {
+  output_fps(gen, fps);
   if (!fs::is_directory(in_dir)) fail(in_dir.string(), "is not a directory");
   std::vector<fs::path> wavs;
   for (const auto& e : fs::directory_iterator(in_dir))
@@ -81,7 +103,8 @@ int generate_folder(const Generator& gen, const fs::path& in_dir, const fs::path
   parallel_for(wavs.size(), threads, [&](size_t i) {
     const fs::path stem = out_dir / wavs[i].stem();
     try {
-      generate_file(gen, wavs[i], fs::path(stem.string() + ".bvh"), raw ? fs::path(stem.string() + ".npy") : fs::path());
+      generate_file(gen, wavs[i], fs::path(stem.string() + ".bvh"), raw ? fs::path(stem.string() + ".npy") : fs::path(),
+                    fps);
     } catch (const Error& e) {
       ++failed;
       std::lock_guard<std::mutex> lock(mu);

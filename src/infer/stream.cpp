@@ -188,6 +188,7 @@ const std::vector<int>& Generator::PredictedJoints() const { return impl_->joint
 int Generator::NumChannels() const { return impl_->channels; }
 int Generator::OutputDim() const { return impl_->d; }
 double Generator::FrameRate() const { return impl_->bundle.fps; }
+double Generator::CaptureFrameRate() const { return impl_->bundle.source_fps; }
 int Generator::SampleRate() const { return impl_->bundle.mfcc.sample_rate; }
 int Generator::FeatureLookahead() const { return impl_->bundle.mfcc.LookAhead(); }
 int Generator::SmoothingLookahead() const {

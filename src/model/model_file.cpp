@@ -108,7 +108,8 @@ void ModelBundle::Validate() const {
     fail("model.output", "statistics have " + std::to_string(output_stats.dims()) + " dimensions, the network outputs " + std::to_string(c.output_dim));
   if (static_cast<int>(joints.size()) * 3 != c.output_dim)
     fail("model.joints", std::to_string(joints.size()) + " joints do not give output_dim " + std::to_string(c.output_dim));
-  if (!(fps > 0)) fail("model.fps", "must be positive");
+  if (!(fps > 0) || !std::isfinite(fps)) fail("model.fps", "must be positive and finite");
+  if (!(source_fps > 0) || !std::isfinite(source_fps)) fail("model.source_fps", "must be positive and finite");
   const Motion sk = parse_bvh(skeleton_bvh, "model.skeleton_bvh");
   if (sk.num_frames < 1) fail("model.skeleton_bvh", "has no template frame");
   for (const auto& j : joints) sk.skeleton.Require(j);
@@ -142,6 +143,7 @@ SafeTensors model_to_safetensors(const ModelBundle& m) {
   st.metadata["architecture"] = json(m.config).dump();
   st.metadata["mfcc"] = json(m.mfcc).dump();
   st.metadata["fps"] = json(m.fps).dump();
+  st.metadata["source_fps"] = json(m.source_fps).dump();
   st.metadata["joints"] = json(m.joints).dump();
   st.metadata["skeleton_bvh"] = m.skeleton_bvh;
   st.metadata["training"] = m.training.dump();
@@ -180,6 +182,8 @@ ModelBundle model_from_safetensors(const SafeTensors& st) {
   try {
     m.mfcc = metadata_json(st, "mfcc").get<MfccConfig>();
     m.fps = metadata_json(st, "fps").get<double>();
+    // Files from before source_fps was recorded wrote BVH at the model rate.
+    m.source_fps = st.metadata.count("source_fps") ? metadata_json(st, "source_fps").get<double>() : m.fps;
     m.joints = metadata_json(st, "joints").get<std::vector<std::string>>();
     m.training = metadata_json(st, "training");
   } catch (const json::exception& e) {

@@ -4,8 +4,9 @@
 // joint.bias; F32), plus input.mean / input.std (MFCC standardisation, F64) and
 // output.mean / output.scale (motion normalisation, F64).
 // Metadata (strings): format = "transgesture-model", version = "1", architecture (JSON
-// ModelConfig), mfcc (JSON MfccConfig), fps, joints (JSON list), skeleton_bvh (BVH text whose
-// single frame is the template pose), training (JSON, informational), checksum
+// ModelConfig), mfcc (JSON MfccConfig), fps, source_fps (frame rate of the training capture,
+// the default BVH output rate; optional, older files: = fps), joints (JSON list), skeleton_bvh
+// (BVH text whose single frame is the template pose), training (JSON, informational), checksum
 // ("fnv1a64:<16 hex digits>" over every tensor's bytes in name order; checked on load when
 // present, so a flipped bit in the weights is an error rather than different motion).
 #pragma once
@@ -27,7 +28,8 @@ struct ModelBundle {
   ModelConfig config;
   std::vector<float> weights;  // [Layout::of(config).total], canonical order
   MfccConfig mfcc;
-  double fps = 30.0;
+  double fps = 30.0;         // the network's frame rate (features and outputs)
+  double source_fps = 30.0;  // frame rate of the reference training capture (BVH output rate)
   std::vector<double> input_mean, input_std;  // [input_dim]
   NormStats output_stats;                     // [output_dim]
   std::vector<std::string> joints;            // output_dim / 3 names, in output order

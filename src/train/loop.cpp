@@ -58,6 +58,7 @@ void write_model_file(const fs::path& path, const DatasetCache& cache, const Mod
   std::copy(st.best_weights.begin(), st.best_weights.end(), m.weights.begin());
   m.mfcc = cache.mfcc;
   m.fps = cache.fps;
+  m.source_fps = cache.source_fps;
   m.input_mean = cache.input_mean;
   m.input_std = cache.input_std;
   m.output_stats = cache.output_stats;

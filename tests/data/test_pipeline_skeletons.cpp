@@ -1,7 +1,7 @@
 // End to end on a non-GENEA skeleton, through the command line: synth --skeleton (Mixamo-style,
 // Z Y X rotations) -> a ZEGGS-style folder -> prepare with only --data -> train (tiny) ->
 // generate, whose BVH must be on the input's skeleton; and a 30 fps model from takes captured
-// at 60 and 120 fps.
+// at 60 and 120 fps, whose BVH comes out at the reference capture's 60 fps.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -10,9 +10,11 @@
 #include <sys/wait.h>
 
 #include "data/dataset.hpp"
+#include "model/model_file.hpp"
 #include "motion/motion_features.hpp"
 #include "transgesture/bvh.hpp"
 #include "util/fileio.hpp"
+#include "util/npy.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -128,12 +130,25 @@ TEST(PipelineSkeletons, ThirtyFpsModelFromSixtyAndOneTwentyFpsCaptures) {
     for (int64_t i = 0; i < a.frames * c.output_dim(); ++i)
       ASSERT_NEAR(a.motion[i], want.data()[i], 1e-6) << t.name << " value " << i;
   }
+  // The reference (first training) take is a 60 fps capture: its rate goes into the cache and
+  // the model, and generate writes the BVH at that rate by default.
+  EXPECT_NEAR(c.source_fps, 60, 1e-6);
   ASSERT_EQ(cli("train --data " + (root / "cache").string() + " --out " + (root / "run").string() + kTrain), 0);
-  ASSERT_EQ(cli("generate --model " + (root / "run/model.safetensors").string() + " --audio " +
-                (root / "takes/Recording_031.wav").string() + " --out " + (root / "gen.bvh").string()), 0);
+  const std::string model = (root / "run/model.safetensors").string();
+  EXPECT_NEAR(load_model(model).source_fps, 60, 1e-6);
+  EXPECT_EQ(load_model(model).fps, 30);
+  const std::string gen_args = "generate --model " + model + " --audio " + (root / "takes/Recording_031.wav").string();
+  ASSERT_EQ(cli(gen_args + " --out " + (root / "gen.bvh").string() + " --raw-out " + (root / "gen.npy").string()), 0);
   const Motion gen = read_bvh(root / "gen.bvh");
-  EXPECT_NEAR(gen.FrameRate(), 30, 1e-9);
+  const int64_t raw_frames = int64_t(read_npy(root / "gen.npy").shape.at(0));  // the model's 30 fps
+  EXPECT_NEAR(gen.frame_time, 1.0 / 60, 1e-9);
+  EXPECT_EQ(gen.num_frames, 2 * raw_frames - 1);
   expect_same_skeleton(gen.skeleton, sk.skeleton);
+  ASSERT_EQ(cli(gen_args + " --out " + (root / "gen30.bvh").string() + " --fps 30"), 0);
+  const Motion gen30 = read_bvh(root / "gen30.bvh");
+  EXPECT_NEAR(gen30.frame_time, 1.0 / 30, 1e-9);
+  EXPECT_EQ(gen30.num_frames, raw_frames);
+  expect_same_skeleton(gen30.skeleton, sk.skeleton);
 }
 
 TEST(PipelineSkeletons, CommandLineErrors) {

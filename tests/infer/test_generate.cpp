@@ -135,6 +135,62 @@ TEST(Generate, EmptyOrUnreadableWavIsAnErrorNamingIt) {
   EXPECT_NE(err.find("nope.safetensors"), std::string::npos) << err;
 }
 
+// A 30 fps model trained on a 60 fps capture writes 60 fps BVH by default (slerp between the
+// model's frames), the model rate with --fps 30 or --fps model; --raw-out stays at 30 fps.
+TEST(Generate, BvhIsAtTheCaptureFrameRateUnlessFpsSaysOtherwise) {
+  ModelConfig c;
+  c.hidden = 32;
+  ModelBundle m = untrained_model(c, 9);
+  m.source_fps = 60;
+  const fs::path model = dir() / "model60.safetensors", wav = dir() / "r.wav", bvh = dir() / "r.bvh",
+                 npy = dir() / "r.npy";
+  save_model(model, m);
+  write_wav(wav, tone(1.5, 2));
+  const std::string base = "generate -m " + model.string() + " -a " + wav.string() + " -o " + bvh.string();
+  ASSERT_EQ(run_cli(base + " --raw-out " + npy.string()), 0);
+  const Generated g = generate(Generator::Load(model), read_audio(wav));
+  const Motion m60 = read_bvh(bvh);
+  EXPECT_NEAR(m60.frame_time, 1.0 / 60, 1e-9);
+  EXPECT_EQ(m60.num_frames, 2 * g.motion.num_frames - 1);
+  EXPECT_EQ(read_npy(npy).shape[0], size_t(g.motion.num_frames));
+  // Every other 60 fps frame is a model frame; those between differ from both neighbours.
+  const size_t nc = size_t(g.motion.skeleton.NumChannels());
+  for (int f = 0; f < g.motion.num_frames; ++f)
+    for (size_t k = 0; k < nc; ++k) ASSERT_NEAR(m60.Frame(2 * f)[k], g.motion.Frame(f)[k], 1e-5) << f << " " << k;
+  auto frame = [&](int f) { return std::vector<double>(m60.Frame(f), m60.Frame(f) + nc); };
+  EXPECT_NE(frame(21), frame(20));
+  EXPECT_NE(frame(21), frame(22));
+  for (const char* fps : {" --fps 30", " --fps model"}) {
+    ASSERT_EQ(run_cli(base + fps), 0) << fps;
+    const Motion m30 = read_bvh(bvh);
+    EXPECT_NEAR(m30.frame_time, 1.0 / 30, 1e-9) << fps;
+    ASSERT_EQ(m30.values.size(), g.motion.values.size()) << fps;
+    for (size_t i = 0; i < m30.values.size(); ++i) ASSERT_NEAR(m30.values[i], g.motion.values[i], 1e-6) << fps;
+  }
+  ASSERT_EQ(run_cli(base + " --fps 45"), 0);
+  EXPECT_NEAR(read_bvh(bvh).frame_time, 1.0 / 45, 1e-9);
+  // Folder mode takes the same option.
+  const fs::path in = dir() / "wavs60", out = dir() / "bvhs60";
+  fs::create_directories(in);
+  fs::copy_file(wav, in / "r.wav", fs::copy_options::overwrite_existing);
+  ASSERT_EQ(run_cli("generate -m " + model.string() + " -a " + in.string() + " -o " + out.string()), 0);
+  EXPECT_EQ(read_bvh(out / "r.bvh").num_frames, m60.num_frames);
+  ASSERT_EQ(run_cli("generate -m " + model.string() + " -a " + in.string() + " -o " + out.string() + " --fps 30"), 0);
+  EXPECT_EQ(read_bvh(out / "r.bvh").num_frames, g.motion.num_frames);
+  // A bad rate is a usage error on the command line, an Error in the library; nothing written.
+  for (const char* bad : {"0", "-30", "nan", "inf", "1001", "abc", "30fps", ""}) {
+    std::string err;
+    EXPECT_EQ(WEXITSTATUS(run_cli(base + " --fps '" + bad + "'", &err)), 2) << bad << ": " << err;
+    EXPECT_NE(err.find("--fps"), std::string::npos) << err;
+  }
+  const Generator gen = Generator::Load(model);
+  EXPECT_DOUBLE_EQ(gen.CaptureFrameRate(), 60);
+  EXPECT_DOUBLE_EQ(gen.FrameRate(), 30);
+  EXPECT_THROW(generate_file(gen, wav, dir() / "bad.bvh", {}, -1), Error);
+  EXPECT_THROW(output_motion(gen, g.motion, 5000), Error);
+  EXPECT_FALSE(fs::exists(dir() / "bad.bvh"));
+}
+
 namespace {
 
 // Runs `transgesture stream` with pipes; writes pcm[0, half), reads until `want_early` lines

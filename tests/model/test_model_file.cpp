@@ -145,3 +145,25 @@ TEST(ModelFile, FilesWithoutChecksumStillLoad) {
   write_safetensors(p, st);
   EXPECT_EQ(load_model(p).weights, small_bundle().weights);
 }
+
+// The capture frame rate round-trips; files from before it was recorded load with the model
+// rate, and a bad value is an error naming the field.
+TEST(ModelFile, SourceFpsRoundTripsAndDefaultsToTheModelRate) {
+  ModelBundle m = small_bundle();
+  m.fps = 25;
+  m.source_fps = 100;
+  SafeTensors st = model_to_safetensors(m);
+  EXPECT_EQ(model_from_safetensors(st).source_fps, 100);
+  st.metadata.erase("source_fps");
+  const fs::path p = temp("old_fps.safetensors");
+  write_safetensors(p, st);
+  const ModelBundle r = load_model(p);
+  EXPECT_EQ(r.fps, 25);
+  EXPECT_EQ(r.source_fps, 25);
+  for (const char* bad : {"-60", "0", "\"sixty\"", "[60]"}) {
+    st.metadata["source_fps"] = bad;
+    const std::string e = error_of([&] { model_from_safetensors(st); });
+    EXPECT_NE(e, "") << bad;
+    EXPECT_TRUE(e.find("source_fps") != std::string::npos || e.find("metadata") != std::string::npos) << e;
+  }
+}
