@@ -42,7 +42,7 @@ transgesture::cli::Register reg([](CLI::App& app) {
                 "BVH frame rate: a number in (0, 1000], or 'model' for the model's rate; default: the frame "
                 "rate of the capture the model was trained on (--raw-out stays at the model's rate)")
       ->check([](const std::string& s) {
-        return parse_fps(s, 1) > 0 ? std::string() : "--fps must be a number in (0, 1000] or 'model', got '" + s + "'";
+        return parse_fps(s, 1) > 0 ? std::string() : "must be a number in (0, 1000] or 'model', got '" + s + "'";
       });
   c->add_option("--smoothing-window", opt->window, "Savitzky-Golay window (odd)");
   c->add_option("--smoothing-order", opt->order, "Savitzky-Golay polynomial order");
