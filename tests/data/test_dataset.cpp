@@ -136,6 +136,22 @@ TEST(Prepare, WritesShapesAndTrainingStatistics) {
   const Motion tmpl = parse_bvh(c.skeleton_bvh, "index.json");
   EXPECT_EQ(tmpl.num_frames, 1);
   EXPECT_EQ(tmpl.skeleton.joints.size(), read_bvh(corpus() / "trn/bvh/trn_2022_v1_000.bvh").skeleton.joints.size());
+  // The capture rate of the first trn take; an index from before it was recorded reads as the
+  // feature rate, a bad one is an error naming the field.
+  EXPECT_NEAR(c.source_fps, read_bvh(corpus() / "trn/bvh/trn_2022_v1_000.bvh").FrameRate(), 1e-9);
+  nlohmann::json j = nlohmann::json::parse(read_file(out / "index.json"));
+  j["fps"] = 25.0;  // (the takes are not read again)
+  j.erase("source_fps");
+  write_file_atomic(out / "index.json", j.dump());
+  EXPECT_EQ(read_cache(out).source_fps, 25.0);
+  j["source_fps"] = -1;
+  write_file_atomic(out / "index.json", j.dump());
+  try {
+    read_cache(out);
+    ADD_FAILURE() << "negative source_fps accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("source_fps"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Prepare, RerunReusesUnchangedTakes) {
