@@ -21,6 +21,7 @@ foreach(module util audio motion model nn train data eval render infer fgd cli)
   foreach(src ${sources})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/
     target_link_libraries(${name} PRIVATE ${TG_TEST_LINK_${module}} GTest::gtest GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
       TG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"

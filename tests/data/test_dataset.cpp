@@ -12,18 +12,14 @@
 #include "transgesture/bvh.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("tg_dataset_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh_dir(const std::string& name) { return test::fresh_dir("tg_dataset", name); }
 
 // A tiny corpus shared by the tests: 3 trn, 1 val, 1 tst takes of 6 s.
 const fs::path& corpus() {

@@ -13,18 +13,14 @@
 #include "data/synth.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("tg_layouts_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh_dir(const std::string& name) { return test::fresh_dir("tg_layouts", name); }
 
 // Six 3-second GENEA-skeleton takes: the material every tree is built from.
 const fs::path& takes() {

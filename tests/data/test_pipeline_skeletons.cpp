@@ -15,6 +15,7 @@
 #include "transgesture/bvh.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -22,12 +23,7 @@ using namespace transgesture;
 namespace {
 const std::string kData = TG_TEST_DATA;
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("tg_pipeline_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh_dir(const std::string& name) { return test::fresh_dir("tg_pipeline", name); }
 
 // Runs the CLI; returns its exit status, stdout in *out.
 int cli(const std::string& args, std::string* out = nullptr) {

@@ -20,18 +20,14 @@
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("tg_train_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh_dir(const std::string& name) { return test::fresh_dir("tg_train", name); }
 
 fs::path make_cache(const std::string& name, int trn, int val, double minutes) {
   const fs::path d = fresh_dir(name);
