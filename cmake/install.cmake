@@ -37,3 +37,23 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/transgesture.pc.in
                ${PROJECT_BINARY_DIR}/cmake/transgesture.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/cmake/transgesture.pc
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# The browser viewer of an installed `serve`, in share/transgesture/viewer (where serve looks,
+# beside its bin/): the page's own files and the two files of three.js (npm ci) it imports.
+option(TG_INSTALL_VIEWER "install the browser viewer (needs npm ci in viewer/)" ON)
+if(TG_INSTALL_VIEWER)
+  set(TG_VIEWER_SRC ${PROJECT_SOURCE_DIR}/viewer)
+  set(TG_VIEWER_DEST ${CMAKE_INSTALL_DATADIR}/transgesture/viewer)
+  file(GLOB TG_VIEWER_FILES ${TG_VIEWER_SRC}/*.js ${TG_VIEWER_SRC}/*.html ${TG_VIEWER_SRC}/*.css)
+  install(FILES ${TG_VIEWER_FILES} DESTINATION ${TG_VIEWER_DEST})
+  set(TG_THREE ${TG_VIEWER_SRC}/node_modules/three)
+  # A viewer without three.js would install quietly and show a blank page: refuse instead.
+  install(CODE "if(NOT EXISTS \"${TG_THREE}/build/three.module.js\")
+    message(FATAL_ERROR \"${TG_THREE} is missing: run 'npm ci' in viewer/ (scripts/setup does), or configure with -DTG_INSTALL_VIEWER=OFF\")
+  endif()")
+  install(FILES ${TG_THREE}/LICENSE ${TG_THREE}/package.json DESTINATION ${TG_VIEWER_DEST}/node_modules/three OPTIONAL)
+  install(FILES ${TG_THREE}/build/three.module.js ${TG_THREE}/build/three.core.js
+          DESTINATION ${TG_VIEWER_DEST}/node_modules/three/build OPTIONAL)
+  install(FILES ${TG_THREE}/examples/jsm/controls/OrbitControls.js
+          DESTINATION ${TG_VIEWER_DEST}/node_modules/three/examples/jsm/controls OPTIONAL)
+endif()

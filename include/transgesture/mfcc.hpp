@@ -93,7 +93,7 @@ class MfccExtractor {
 
  private:
   struct Core;
-  int64_t num_rows() const { return static_cast<int64_t>(frames_.size() / static_cast<size_t>(Dim())); }
+  int64_t num_rows() const { return static_cast<int64_t>(frames_.size() / static_cast<size_t>(Dim())) - popped_rows_; }
   void append_samples(const float* s, size_t n);
   void compute_ready_frames();
   void compute_frame(int64_t centre);
@@ -111,8 +111,9 @@ class MfccExtractor {
   int64_t next_frame_ = 0;
   bool finished_ = false;
   double running_max_db_;
-  std::vector<float> frames_;  // rows of available frames, oldest first
+  std::vector<float> frames_;  // rows: popped_rows_ popped ones, then the available ones
   int64_t frames_first_ = 0;
+  int64_t popped_rows_ = 0;    // erased in bulk, so popping one frame per step stays O(1)
 };
 
 // Offline MFCC: the streaming extractor run to the end. Row-major [frames, n_mfcc].

@@ -19,9 +19,10 @@ namespace {
 // finds it busy uses a batch of its own).
 struct PyGenerator {
   tg::Generator gen;
+  tg::StreamOptions stream;  // the look-ahead of every generate() and stream() of it
   std::mutex batch_mu;
   std::unique_ptr<tg::StepBatch> batch;
-  explicit PyGenerator(tg::Generator g) : gen(std::move(g)) {}
+  PyGenerator(tg::Generator g, tg::StreamOptions so) : gen(std::move(g)), stream(so) {}
 };
 
 // A Stream is not thread-safe; the mutex makes concurrent calls from Python threads wait
@@ -43,24 +44,28 @@ struct Result {
 
 constexpr int kBatchCapacity = 32;
 
+// lookahead: the latency dial of the CLI's --lookahead and the server's lookahead=K (frames
+// of look-ahead inside the model's smoothing window; below the maximum a one-sided fit).
 std::shared_ptr<PyGenerator> load(const std::filesystem::path& path, const std::string& precision,
                                   bool smoothing, const py::object& lookahead) {
   tg::GeneratorOptions o;
   o.precision = tg::parse_precision(precision);
   o.smoothing = smoothing;
+  tg::StreamOptions so;
   if (!lookahead.is_none()) {
-    const int k = lookahead.cast<int>();
-    if (k < 0) throw py::value_error("lookahead must be >= 0 frames, got " + std::to_string(k));
-    if (k == 0) {
-      o.smoothing = false;
-    } else {
-      if (!smoothing) throw py::value_error("lookahead > 0 needs smoothing=True");
-      o.smoothing_window = 2 * k + 1;
-      o.smoothing_order = std::min(o.smoothing_order, o.smoothing_window - 1);
-    }
+    so.lookahead = lookahead.cast<int>();
+    if (so.lookahead < 0) throw py::value_error("lookahead must be >= 0 frames, got " + std::to_string(so.lookahead));
+    if (so.lookahead > 0 && !smoothing) throw py::value_error("lookahead > 0 needs smoothing=True");
   }
-  py::gil_scoped_release nogil;
-  return std::make_shared<PyGenerator>(tg::Generator::Load(path, o));
+  std::shared_ptr<PyGenerator> g;
+  {
+    py::gil_scoped_release nogil;
+    g = std::make_shared<PyGenerator>(tg::Generator::Load(path, o), so);
+  }
+  if (so.lookahead > g->gen.SmoothingLookahead())
+    throw py::value_error("lookahead must be at most " + std::to_string(g->gen.SmoothingLookahead()) +
+                          " frames for this model, got " + std::to_string(so.lookahead));
+  return g;
 }
 
 py::dict info(const PyGenerator& g) {
@@ -76,28 +81,28 @@ py::dict info(const PyGenerator& g) {
   d["fps"] = gen.FrameRate();
   d["capture_fps"] = gen.CaptureFrameRate();
   d["sample_rate"] = gen.SampleRate();
-  d["latency_seconds"] = gen.LookaheadSeconds();
+  d["latency_seconds"] = gen.CreateStream(g.stream).LookaheadSeconds();
   d["output_dim"] = gen.OutputDim();
   d["num_channels"] = gen.NumChannels();
   d["precision"] = tg::to_string(o.precision);
   d["smoothing"] = o.smoothing;
   d["smoothing_window"] = o.smoothing ? o.smoothing_window : 1;
   d["smoothing_order"] = o.smoothing_order;
-  d["lookahead"] = gen.SmoothingLookahead();
+  d["lookahead"] = g.stream.lookahead < 0 ? gen.SmoothingLookahead() : g.stream.lookahead;
   d["feature_lookahead_samples"] = gen.FeatureLookahead();
   return d;
 }
 
 // Offline generation from samples read in place: the library's generate() loop (one-second
 // chunks, Decode after each), without copying the array into an Audio.
-Result generate_samples(const tg::Generator& gen, const float* x, size_t n, int rate) {
+Result generate_samples(const tg::Generator& gen, const tg::StreamOptions& so, const float* x, size_t n, int rate) {
   if (n == 0) tg::fail("audio", "audio has no samples");
   Result r;
   r.motion.skeleton = gen.GetSkeleton();
   r.motion.frame_time = 1.0 / gen.FrameRate();
   r.output_dim = gen.OutputDim();
   const size_t c = size_t(gen.NumChannels()), d = size_t(gen.OutputDim());
-  tg::Stream s = gen.CreateStream();
+  tg::Stream s = gen.CreateStream(so);
   auto drain = [&] {
     const size_t k = size_t(s.NumFramesReady() - s.NextFrame());
     if (k == 0) return;
@@ -125,13 +130,13 @@ Result generate(const PyGenerator& g, const py::object& audio, const py::object&
     if (!rate.is_none()) throw py::value_error("rate is only for sample arrays (a file has its own rate)");
     const auto path = audio.cast<std::filesystem::path>();
     py::gil_scoped_release nogil;
-    tg::Generated out = tg::generate(g.gen, tg::read_audio(path), path.string());
+    tg::Generated out = tg::generate(g.gen, tg::read_audio(path), path.string(), g.stream);
     return Result{std::move(out.motion), std::move(out.raw), g.gen.OutputDim(), std::make_shared<tg::Generator>(g.gen)};
   }
   const auto a = audio_array(audio, "audio");
   const int r = checked_rate(rate, "generate");
   py::gil_scoped_release nogil;
-  Result res = generate_samples(g.gen, a.data(), size_t(a.size()), r);
+  Result res = generate_samples(g.gen, g.stream, a.data(), size_t(a.size()), r);
   res.gen = std::make_shared<tg::Generator>(g.gen);
   return res;
 }
@@ -253,7 +258,7 @@ void bind_generator(py::module_& m) {
                   py::arg("lookahead") = py::none())
       .def("generate", &generate, py::arg("audio"), py::arg("rate") = py::none())
       .def("create_stream", [](const std::shared_ptr<PyGenerator>& g) {
-        return std::unique_ptr<PyStream>(new PyStream{g->gen.CreateStream(), {}, g});
+        return std::unique_ptr<PyStream>(new PyStream{g->gen.CreateStream(g->stream), {}, g});
       })
       .def("step", &step, py::arg("streams"))
       .def_property_readonly("info", &info)

@@ -66,6 +66,8 @@ def test_unknown_precision_and_options(model):
         tg.Generator.load(model, lookahead=-1)
     with pytest.raises(ValueError, match="smoothing"):
         tg.Generator.load(model, smoothing=False, lookahead=3)
+    with pytest.raises(ValueError, match="at most 6"):
+        tg.Generator.load(model, lookahead=7)
 
 
 def test_bad_bvh(tmp_path):

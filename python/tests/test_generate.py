@@ -102,13 +102,29 @@ def test_info(gen):
     assert info["channels"] == gen.skeleton.channel_names
 
 
-def test_lookahead_options(model, wav):
-    off = tg.Generator.load(model, lookahead=0)
-    assert off.info["smoothing"] is False and off.info["latency_seconds"] == pytest.approx(0.0125)
-    assert np.array_equal(off.generate(wav).frames, tg.Generator.load(model, smoothing=False).generate(wav).frames)
-    three = tg.Generator.load(model, lookahead=3)
-    assert three.info["smoothing_window"] == 7 and three.info["lookahead"] == 3
+def test_lookahead_options(model, wav, cli, tmp_path):
+    # The latency dial of `generate --lookahead K` and the server's lookahead=K: K frames of
+    # look-ahead inside the model's window 13 (a one-sided fit below 6).
     default = tg.Generator.load(model)
-    assert not np.array_equal(three.generate(wav).frames, default.generate(wav).frames)
+    causal = tg.Generator.load(model, lookahead=0)
+    assert causal.info["smoothing"] is True and causal.info["lookahead"] == 0
+    assert causal.info["latency_seconds"] == pytest.approx(0.0125)
+    three = tg.Generator.load(model, lookahead=3)
+    assert three.info["smoothing_window"] == 13 and three.info["lookahead"] == 3
+    assert three.info["latency_seconds"] == pytest.approx(0.0125 + 3 / 30)
+    mine = three.generate(wav)
+    assert not np.array_equal(mine.frames, default.generate(wav).frames)
+    assert not np.array_equal(causal.generate(wav).frames, mine.frames)
     assert np.array_equal(tg.Generator.load(model, lookahead=6).generate(wav).frames, default.generate(wav).frames)
+    bvh = tmp_path / "k3.bvh"
+    subprocess.run([str(cli), "generate", "--model", str(model), "--audio", str(wav), "--out", str(bvh),
+                    "--lookahead", "3"], check=True, capture_output=True)
+    mine.to_bvh(tmp_path / "py.bvh")
+    assert (tmp_path / "py.bvh").read_bytes() == bvh.read_bytes()
+    x, rate = read_wav_samples(wav)
+    s = three.create_stream()
+    s.accept_waveform(x, rate)
+    s.input_finished()
+    s.decode()
+    assert np.array_equal(s.get_frames(), mine.frames)
     assert tg.Generator.load(model, precision="int8").info["precision"] == "int8"

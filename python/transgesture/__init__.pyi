@@ -107,10 +107,11 @@ class Generator:
 
         precision: "fp32" | "fp16" | "int16" | "int8" (weight storage).
         smoothing: Savitzky-Golay smoothing of the exp maps (False: none, no look-ahead).
-        lookahead: smoothing look-ahead in frames; the window is 2*lookahead+1 (order 3, or
-            window-1 for windows below 5). None: the default window 13 (6 frames, 200 ms at
-            30 fps). 0 turns smoothing off (same as smoothing=False); lookahead > 0 with
-            smoothing=False is a ValueError.
+        lookahead: the latency dial, as `generate --lookahead K` and the server's lookahead=K:
+            frames of smoothing look-ahead, 0 to 6 (200 ms at 30 fps) inside the model's
+            window 13; below 6 a one-sided Savitzky-Golay fit (0: causal). None: 6, the
+            centred filter. Applies to every generate() and stream of this Generator.
+            lookahead > 0 with smoothing=False, or above 6, is a ValueError.
         Raises Error for a missing or corrupt file or an unknown precision."""
     def generate(self, audio: Union[PathLike, npt.NDArray[np.float32]], rate: Optional[int] = None) -> Result:
         """Offline generation from a WAV (or any libsndfile format) path, or from a 1-D float32

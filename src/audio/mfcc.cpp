@@ -214,7 +214,7 @@ void MfccExtractor::Reset() {
   input_rate_ = 0;
   resampled_.clear();
   buf_.clear();
-  buf_start_ = total_ = next_frame_ = frames_first_ = 0;
+  buf_start_ = total_ = next_frame_ = frames_first_ = popped_rows_ = 0;
   finished_ = false;
   running_max_db_ = -std::numeric_limits<double>::infinity();
   frames_.clear();
@@ -262,13 +262,17 @@ const float* MfccExtractor::Frame(int64_t i) const {
   if (i < frames_first_ || i >= NumFramesReady())
     fail("MfccExtractor::Frame", "frame " + std::to_string(i) + " is not available (have [" + std::to_string(frames_first_) +
                                      ", " + std::to_string(NumFramesReady()) + "))");
-  return frames_.data() + static_cast<size_t>(i - frames_first_) * static_cast<size_t>(Dim());
+  return frames_.data() + static_cast<size_t>(popped_rows_ + i - frames_first_) * static_cast<size_t>(Dim());
 }
 
 void MfccExtractor::PopFrames(int64_t n) {
   if (n < 0 || n > num_rows()) fail("MfccExtractor::PopFrames", "cannot drop " + std::to_string(n) + " of " + std::to_string(num_rows()) + " available frames");
-  frames_.erase(frames_.begin(), frames_.begin() + static_cast<std::ptrdiff_t>(n * Dim()));
   frames_first_ += n;
+  popped_rows_ += n;
+  if (popped_rows_ >= 64 && popped_rows_ >= num_rows()) {  // amortised: each row moves at most once
+    frames_.erase(frames_.begin(), frames_.begin() + static_cast<std::ptrdiff_t>(popped_rows_ * Dim()));
+    popped_rows_ = 0;
+  }
 }
 
 void MfccExtractor::compute_ready_frames() {

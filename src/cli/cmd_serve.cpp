@@ -28,7 +28,7 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--threads,-j", s.threads, "Compute threads (0: one per core)")->check(CLI::Range(0, 256));
   c->add_option("--io-threads", s.io_threads, "Network threads")->check(CLI::Range(1, 64));
   c->add_option("--batch", s.batch, "Streams per batched product")->check(CLI::Range(1, 4096));
-  c->add_option("--viewer", o->viewer, "Folder of static files served at / (default: the viewer/ of this build)");
+  c->add_option("--viewer", o->viewer, "Folder of static files served at / (default: the viewer/ of this build, or PREFIX/share/transgesture/viewer when installed)");
   c->add_flag("--no-viewer", o->no_viewer, "Serve no static files");
   c->add_option("--max-message", s.max_message, "Largest WebSocket message in bytes (more: close 1009)")
       ->check(CLI::Range(size_t(2), size_t(1) << 30));

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -342,6 +343,32 @@ TEST(MfccStreaming, SteadyStateStreamingDoesNotAllocate) {
   g_count_allocs = false;
   EXPECT_EQ(g_allocs.load(), 0);
   EXPECT_EQ(ex.NumFramesReady() - before, 450);  // 15 s at 30 fps
+}
+
+// Popping one frame at a time while audio keeps arriving (what a stream does) keeps every
+// remaining frame intact across the bulk erases.
+TEST(MfccStreaming, PoppingOneByOneKeepsFrames) {
+  const Audio a = noise(16000 * 12, 16000, 5);
+  const std::vector<float> whole = compute_mfcc(a, MfccConfig{});
+  MfccExtractor ex{MfccConfig{}};
+  const size_t chunk = 1234;
+  int64_t next = 0;
+  for (size_t at = 0;; at += chunk) {
+    const bool end = at >= a.samples.size();
+    if (end)
+      ex.InputFinished();
+    else
+      ex.AcceptWaveform(16000, a.samples.data() + at, std::min(chunk, a.samples.size() - at));
+    // Pop all but the last few frames, one by one, checking each before it goes.
+    while (ex.NumFramesReady() - next > 3 || (end && ex.NumFramesReady() > next)) {
+      ASSERT_EQ(ex.FirstAvailableFrame(), next);
+      for (int j = 0; j < 13; ++j) ASSERT_EQ(ex.Frame(next)[j], whole[size_t(next) * 13 + j]) << next;
+      ex.PopFrames(1);
+      ++next;
+    }
+    if (end) break;
+  }
+  EXPECT_EQ(next * 13, static_cast<int64_t>(whole.size()));
 }
 
 TEST(MfccStreaming, ResetAndPopBehave) {

@@ -94,4 +94,23 @@ run "compile and link with -I$here/shadow and pkg-config ($pc_flags)" \
   "$cxx" -std=c++20 -Wall -Wextra -Werror -I"$here/shadow" "$tmp/standalone.cpp" -o "$tmp/standalone" $pc_flags
 run "standalone (pkg-config) on $wav" "$tmp/standalone" "$tmp/model.safetensors" "$wav" "$tmp/out2.bvh"
 check_bvh "$tmp/out2.bvh" "standalone (pkg-config)"
+# The installed `serve` finds its viewer in share/transgesture/viewer and serves the page and
+# the three.js module it imports (loopback, an ephemeral port, bounded in time).
+for f in index.html main.js node_modules/three/build/three.module.js node_modules/three/build/three.core.js \
+         node_modules/three/examples/jsm/controls/OrbitControls.js; do
+  [ -f "$prefix/share/transgesture/viewer/$f" ] || fail "viewer not installed: share/transgesture/viewer/$f"
+done
+timeout 60 "$prefix/bin/transgesture" serve --model "$tmp/model.safetensors" --port 0 >"$tmp/serve.out" 2>&1 &
+serve_pid=$!
+for _ in $(seq 100); do grep -q "listening on" "$tmp/serve.out" && break; sleep 0.1; done
+port=$(sed -n 's/.*listening on http:\/\/127\.0\.0\.1:\([0-9]*\).*/\1/p' "$tmp/serve.out")
+[ -n "$port" ] || { kill "$serve_pid" 2>/dev/null; fail "installed serve did not start: $(cat "$tmp/serve.out")"; }
+grep -qF "viewer $prefix/share/transgesture/viewer" "$tmp/serve.out" \
+  || { kill "$serve_pid"; fail "installed serve does not use the installed viewer: $(cat "$tmp/serve.out")"; }
+for p in / /node_modules/three/build/three.module.js /node_modules/three/examples/jsm/controls/OrbitControls.js; do
+  curl -sf --max-time 10 -o "$tmp/got" "http://127.0.0.1:$port$p" || { kill "$serve_pid"; fail "installed serve: GET $p"; }
+  [ -s "$tmp/got" ] || { kill "$serve_pid"; fail "installed serve: GET $p is empty"; }
+done
+kill "$serve_pid"; wait "$serve_pid" 2>/dev/null || true
+
 echo "install test passed: $prefix (removed), $(sed -n 's/^Frames:[[:space:]]*//p' "$tmp/out.bvh") frames"
