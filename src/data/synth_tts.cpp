@@ -56,6 +56,21 @@ std::vector<TtsVoice> tts_voices(const std::vector<std::string>& engines) {
   return out;
 }
 
+void TtsPhraseSplitter::Add(double start, double end, bool pause) {
+  if (!pause) {
+    if (start_ < 0) start_ = start;
+    last_end_ = end;
+  } else if (start_ >= 0 && end - start > kTtsPhrasePause) {
+    phrases_.emplace_back(start_, last_end_);
+    start_ = -1;
+  }
+}
+
+void TtsPhraseSplitter::Finish() {
+  if (start_ >= 0) phrases_.emplace_back(start_, last_end_);
+  start_ = -1;
+}
+
 std::string tts_text(const std::vector<TtsWordSpec>& words, bool question) {
   std::string text;
   for (size_t i = 0; i < words.size(); ++i) {

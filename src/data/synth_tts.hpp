@@ -72,4 +72,17 @@ std::vector<TtsWordSpec> make_sentence(SynthRng& rng, bool& question);
 // Pauses longer than this inside a sentence end a phrase (s).
 constexpr double kTtsPhrasePause = 0.12;
 
+// Phrases from an engine's segments in time order: the sounding stretches between pauses
+// longer than kTtsPhrasePause, appended to `phrases` (both engines report segments so).
+class TtsPhraseSplitter {
+ public:
+  explicit TtsPhraseSplitter(std::vector<std::pair<double, double>>& phrases) : phrases_(phrases) {}
+  void Add(double start, double end, bool pause);
+  void Finish();
+
+ private:
+  std::vector<std::pair<double, double>>& phrases_;
+  double start_ = -1, last_end_ = 0;
+};
+
 }  // namespace transgesture

@@ -133,18 +133,9 @@ TtsSpoken espeak_speak(const TtsVoice& voice, const std::string& text, const std
     p = b;
   }
   // Phrases: sound between pauses longer than kTtsPhrasePause.
-  double start = -1, last_end = 0;
-  for (size_t i = 0; i < c.phonemes.size(); ++i) {
-    const double a = c.phonemes[i].start, b = ph_end(i);
-    if (!is_pause(c.phonemes[i].name)) {
-      if (start < 0) start = a;
-      last_end = b;
-    } else if (start >= 0 && b - a > kTtsPhrasePause) {
-      out.phrases.emplace_back(start, last_end);
-      start = -1;
-    }
-  }
-  if (start >= 0) out.phrases.emplace_back(start, last_end);
+  TtsPhraseSplitter phrases(out.phrases);
+  for (size_t i = 0; i < c.phonemes.size(); ++i) phrases.Add(c.phonemes[i].start, ph_end(i), is_pause(c.phonemes[i].name));
+  phrases.Finish();
   // Accents: the stressed syllables of each phrase's first and last stressed words.
   for (const auto& [a, b] : out.phrases) {
     TtsSyllable *first = nullptr, *last = nullptr;

@@ -87,18 +87,10 @@ void read_words(cst_utterance* u, TtsSpoken& out) {
 }
 
 void read_phrases(cst_utterance* u, TtsSpoken& out) {
-  double start = -1, last_end = 0;
-  for (cst_item* seg = relation_head(utt_relation(u, "Segment")); seg; seg = item_next(seg)) {
-    const double a = seg_start(seg), b = item_feat_float(seg, "end");
-    if (!is_pause(seg)) {
-      if (start < 0) start = a;
-      last_end = b;
-    } else if (start >= 0 && b - a > kTtsPhrasePause) {
-      out.phrases.emplace_back(start, last_end);
-      start = -1;
-    }
-  }
-  if (start >= 0) out.phrases.emplace_back(start, last_end);
+  TtsPhraseSplitter phrases(out.phrases);
+  for (cst_item* seg = relation_head(utt_relation(u, "Segment")); seg; seg = item_next(seg))
+    phrases.Add(seg_start(seg), item_feat_float(seg, "end"), is_pause(seg));
+  phrases.Finish();
 }
 
 }  // namespace
