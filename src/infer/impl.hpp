@@ -30,8 +30,10 @@ struct PackedLinear {
   std::vector<int8_t> w8;
   PackedLinear() = default;
   PackedLinear(const float* w, const float* b, int out, int in, Precision p);
-  // x [B, stride] (row stride ldx), y [B, out] (row stride ldy); scratch >= 4 * stride floats.
+  // x [B, stride] (row stride ldx), y [B, out] (row stride ldy); scratch of at least
+  // scratch_floats(stride, B) floats (decoded rows, or the batch's inputs transposed).
   void apply(int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const;
+  static size_t scratch_floats(int stride, int batch) { return size_t(stride) * size_t(batch < 4 ? 4 : batch); }
   size_t bytes() const;
 };
 

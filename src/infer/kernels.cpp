@@ -11,6 +11,7 @@
 #include <hwy/foreach_target.h>  // re-includes this file once per target
 #include <hwy/highway.h>
 
+#include <algorithm>
 #include <type_traits>
 
 #include "infer/impl.hpp"
@@ -147,6 +148,94 @@ HWY_INLINE void dot4x3(const float* w, size_t stride, const float* x, size_t ldx
 #undef TG_R4
 #undef TG_R8
 
+// Streams in lanes (x86 targets, fp32, a whole vector of streams or more): per (row, stream)
+// exactly the arithmetic of dot8 / dot4 -- L chains of FMAs over k = j, j + L, ..., then the
+// tree of Highway's SumOfLanes on x86 -- but with the streams across the vector, so each
+// weight is one broadcast for a whole vector of streams and every FMA is full width. The
+// inputs are transposed once per product, a vector of streams at a time (zeros past `in`).
+#if HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_SSE4
+#define TG_STREAMS_IN_LANES 1
+constexpr int kSoloLanes = int(hn::MaxLanes(DW<float>()));  // dot8's lanes: 8, or 4 on SSE4
+
+// SumOfLanes on x86 for 8 lanes: (a0+a4)+(a2+a6) and (a1+a5)+(a3+a7), then their sum; for 4
+// lanes: (a0+a2)+(a1+a3). Additions commute bitwise, so only the grouping matters.
+template <class V>
+HWY_INLINE V lane_tree(V* a) {
+  if constexpr (kSoloLanes == 8) {
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i) a[i] = hn::Add(a[i], a[i + 4]);
+  }
+  return hn::Add(hn::Add(a[0], a[2]), hn::Add(a[1], a[3]));
+}
+
+// One row x S vectors of streams: out[s * V + i] = dot(w, x of stream i of group s), k < kend;
+// xt: S groups of [kend][V], `gstride` floats apart. One broadcast weight feeds S FMAs.
+template <int S>
+HWY_INLINE void row_x_streams(const float* w, const float* xt, size_t gstride, int kend, float* out) {
+  const hn::ScalableTag<float> d;
+  using V = hn::Vec<decltype(d)>;
+  constexpr int L = kSoloLanes;
+  const size_t nv = hn::Lanes(d);
+  V acc[S][L];  // fully unrolled below, so these stay in registers
+#pragma GCC unroll 8
+  for (int g = 0; g < S; ++g)
+#pragma GCC unroll 8
+    for (int j = 0; j < L; ++j) acc[g][j] = hn::Zero(d);
+  for (int k = 0; k < kend; k += L) {
+#pragma GCC unroll 8
+    for (int j = 0; j < L; ++j) {
+      const V wv = hn::Set(d, w[k + j]);
+#pragma GCC unroll 8
+      for (int g = 0; g < S; ++g) acc[g][j] = hn::MulAdd(wv, hn::LoadU(d, xt + g * gstride + size_t(k + j) * nv), acc[g][j]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int g = 0; g < S; ++g) hn::Store(lane_tree(acc[g]), d, out + g * nv);
+}
+
+// The first (batch / V) * V streams of the batch; returns how many it did (the rest go the
+// usual way).
+HWY_INLINE int apply_streams_in_lanes(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy,
+                                      float* scratch) {
+  const hn::ScalableTag<float> d;
+  const int V = int(hn::Lanes(d)), done = batch / V * V;
+  if (done == 0) return 0;
+  const int kend = (L.in + kSoloLanes - 1) / kSoloLanes * kSoloLanes;  // dot8's last (zero-filled) vector
+  // [done / V][kend][V]: each group's inputs contiguous (a stride of `done` floats between k
+  // would map them onto a few L1 sets).
+  float* xt = scratch;
+  const size_t gstride = size_t(kend) * V;
+  for (int b = 0; b < done; ++b) {
+    const float* xb = x + size_t(b) * ldx;
+    float* col = xt + size_t(b / V) * gstride + b % V;
+    for (int k = 0; k < kend; ++k) col[size_t(k) * V] = k < L.in ? xb[k] : 0.f;
+  }
+  // Registers: S * 8 accumulators (32 vector registers on AVX-512, 16 on AVX2 and SSE4).
+  constexpr int S = kSoloLanes == 8 && HWY_TARGET != HWY_AVX2 ? 3 : 1;
+  // Results of 16 rows gathered, then written a stream at a time: 16 floats in a row each,
+  // instead of a scattered store per (row, stream).
+  constexpr int kRows = 16;
+  HWY_ALIGN float tile[kRows][S * 16];
+  const float* w = L.w32.data();
+  auto groups = [&](auto s_tag, int g) {
+    constexpr int G = decltype(s_tag)::value;
+    for (int r0 = 0; r0 < L.out; r0 += kRows) {
+      const int rows = std::min(kRows, L.out - r0);
+      for (int r = 0; r < rows; ++r)
+        row_x_streams<G>(w + size_t(r0 + r) * L.stride, xt + size_t(g / V) * gstride, gstride, kend, tile[r]);
+      for (int i = 0; i < G * V; ++i) {
+        float* yr = y + size_t(g + i) * ldy + r0;
+        for (int r = 0; r < rows; ++r) yr[r] = tile[r][i] + L.bias[r0 + r];
+      }
+    }
+  };
+  int g = 0;
+  for (; g + S * V <= done; g += S * V) groups(std::integral_constant<int, S>(), g);
+  for (; g < done; g += V) groups(std::integral_constant<int, 1>(), g);
+  return done;
+}
+#endif
+
 // Decodes n (a multiple of kPad) weights to fp32: exact, so results equal the solo path.
 template <class W>
 HWY_INLINE void decode_rows(const W* w, size_t n, float* out) {
@@ -170,6 +259,13 @@ HWY_INLINE void apply_typed(const PackedLinear& L, const W* w, int batch, const 
     for (; r < L.out; ++r) y[r] = finish(r, dot1(w + size_t(r) * n, x, in));
     return;
   }
+#ifdef TG_STREAMS_IN_LANES
+  if constexpr (std::is_same_v<W, float>) {
+    const int done = apply_streams_in_lanes(L, batch, x, ldx, y, ldy, scratch);
+    x += size_t(done) * ldx, y += size_t(done) * ldy, batch -= done;
+    if (batch == 0) return;
+  }
+#endif
   for (; r + 4 <= L.out; r += 4) {
     const W* wr = w + size_t(r) * n;
     const float* wf;

@@ -172,7 +172,7 @@ BatchBuffers::BatchBuffers(const PackedModel& m, int cap_) : cap(cap_) {
   gi.assign(B * 3 * H, 0.f);
   gh.assign(B * 3 * H, 0.f);
   out.assign(B * m.d, 0.f);
-  scratch.assign(4 * size_t(std::max({m.enc.in_stride, m.pre.in_stride, pad(int(H))})), 0.f);
+  scratch.assign(PackedLinear::scratch_floats(std::max({m.enc.in_stride, m.pre.in_stride, pad(int(H))}), cap), 0.f);
   h_enc.assign(m.enc.layers, std::vector<float>(B * H, 0.f));
   h_pre.assign(m.pre.layers, std::vector<float>(B * H, 0.f));
 }
@@ -196,7 +196,7 @@ EncoderBuffers::EncoderBuffers(const PackedModel& m, int cap_) : cap(cap_) {
   p1.assign(cap * H, 0.f);
   gi.assign(cap * 3 * H, 0.f);
   gh.assign(3 * H, 0.f);
-  scratch.assign(4 * size_t(std::max(m.enc.in_stride, pad(int(H)))), 0.f);
+  scratch.assign(PackedLinear::scratch_floats(std::max(m.enc.in_stride, pad(int(H))), cap), 0.f);
   h.assign(m.enc.layers, std::vector<float>(H, 0.f));
 }
 

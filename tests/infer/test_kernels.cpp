@@ -60,7 +60,7 @@ void check_layer(const std::string& target, Precision p, int out, int in, int ba
   std::vector<float> x(size_t(batch) * ldx + 16, std::numeric_limits<float>::quiet_NaN());
   const std::vector<float> xv = rnd(size_t(batch) * in, 3);
   for (int s = 0; s < batch; ++s) std::copy_n(xv.data() + size_t(s) * in, in, x.data() + size_t(s) * ldx);
-  std::vector<float> y(size_t(batch) * ldy, -1.f), solo(out), scratch(4 * size_t(L.stride));
+  std::vector<float> y(size_t(batch) * ldy, -1.f), solo(out), scratch(PackedLinear::scratch_floats(L.stride, batch));
   L.apply(batch, x.data(), ldx, y.data(), ldy, scratch.data());
   for (int s = 0; s < batch; ++s) {
     L.apply(1, x.data() + size_t(s) * ldx, ldx, solo.data(), out, scratch.data());
@@ -87,7 +87,7 @@ TEST(Kernels, EveryTargetMatchesThePlainLoopForEveryPrecisionAndShape) {
     for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8})
       for (auto [out, in] : {std::pair{768, 256}, std::pair{256, 13}, std::pair{54, 256}, std::pair{37, 54},
                              std::pair{5, 7}, std::pair{19, 24}, std::pair{9, 40}})
-        for (int batch : {1, 2, 3, 4, 7}) check_layer(t, p, out, in, batch);
+        for (int batch : {1, 2, 3, 4, 7, 16, 21, 37}) check_layer(t, p, out, in, batch);
   });
   EXPECT_GE(targets, 1);
 }
