@@ -201,10 +201,17 @@ struct MfccExtractor::Core {
 
 // ------------------------------------------------------------------------ extractor
 
+namespace {
+constexpr int64_t kPopBatchRows = 64;  // popped rows are erased in bulk once this many pile up
+}  // namespace
+
 MfccExtractor::MfccExtractor(const MfccConfig& config, Output output) : config_(config), output_(output) {
   config_.Validate();
   core_ = std::make_unique<Core>(config_);
   Reset();
+  // Room for the popped rows PopFrames lets pile up (64) and a few live ones, so a stream
+  // that pops as it goes never grows the store.
+  frames_.reserve(static_cast<size_t>(kPopBatchRows * 2 * Dim()));
 }
 
 MfccExtractor::~MfccExtractor() = default;
@@ -269,7 +276,7 @@ void MfccExtractor::PopFrames(int64_t n) {
   if (n < 0 || n > num_rows()) fail("MfccExtractor::PopFrames", "cannot drop " + std::to_string(n) + " of " + std::to_string(num_rows()) + " available frames");
   frames_first_ += n;
   popped_rows_ += n;
-  if (popped_rows_ >= 64 && popped_rows_ >= num_rows()) {  // amortised: each row moves at most once
+  if (popped_rows_ >= kPopBatchRows && popped_rows_ >= num_rows()) {  // amortised: each row moves at most once
     frames_.erase(frames_.begin(), frames_.begin() + static_cast<std::ptrdiff_t>(popped_rows_ * Dim()));
     popped_rows_ = 0;
   }
