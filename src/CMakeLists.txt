@@ -7,7 +7,7 @@
 #   motion ──> eval     motion, audio ──> render    everything ──> cli
 #   nn, model, eval ──> fgd                         (the FGD feature extractor: trains on nn)
 #   motion ──> retarget                             (humanoid bones, other skeletons, VMC out)
-#   infer ──> server                                 (HTTP + WebSocket, Boost.Beast: `serve`)
+#   infer, retarget ──> server                       (HTTP + WebSocket, Boost.Beast: `serve`)
 #
 # Headers: include/transgesture/ is the public API (installed); src/<module>/*.hpp are
 # internal, included as "<module>/<name>.hpp".
@@ -70,7 +70,7 @@ tg_module(eval PUBLIC tg_motion ${JSON})
 tg_module(render PUBLIC tg_motion tg_audio ${EIGEN})
 tg_module(fgd PUBLIC tg_nn tg_model tg_eval ${JSON})
 tg_module(retarget PUBLIC tg_motion PRIVATE ${JSON} PkgConfig::LO)
-tg_module(server PUBLIC tg_infer PRIVATE Boost::headers ${EIGEN} ${JSON})
+tg_module(server PUBLIC tg_infer tg_retarget PRIVATE Boost::headers ${EIGEN} ${JSON})
 # Without --viewer, a binary in this build tree serves the source tree's viewer/.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/server/server.cpp PROPERTIES COMPILE_DEFINITIONS
   "TG_BUILD_DIR=\"${PROJECT_BINARY_DIR}\";TG_SOURCE_VIEWER=\"${PROJECT_SOURCE_DIR}/viewer\"")

@@ -16,7 +16,7 @@ set(TG_TEST_LINK_infer tg_infer tg_train hwy::hwy)   # the training network's st
 set(TG_TEST_LINK_cli tg_infer tg_train tg_eval tg_fgd)
 set(TG_TEST_LINK_fgd tg_fgd tg_data)        # synthetic takes as training data
 set(TG_TEST_LINK_retarget tg_retarget tg_infer PkgConfig::LO)  # generated motion; a VMC receiver
-set(TG_TEST_LINK_server tg_server Boost::headers)  # Beast test clients against the real binary
+set(TG_TEST_LINK_server tg_server Boost::headers PkgConfig::LO)  # Beast clients against the real binary; VMC
 
 foreach(module util audio motion model nn train data eval render infer fgd cli retarget server)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/test_*.cpp)
@@ -51,3 +51,6 @@ set_tests_properties(doc_snippets PROPERTIES LABELS docs TIMEOUT 300)
 
 # The browser viewer (viewer/) in headless Chromium against a real `serve` (label browser).
 add_subdirectory(browser)
+
+# Retargeted BVH in Blender and three.js (label retarget).
+add_subdirectory(retarget)

@@ -1,5 +1,6 @@
 // `transgesture serve --model M [--host 127.0.0.1] [--port 8080] [--max-sessions N] [--token T]
-//  [--precision P] [--threads N] [--viewer DIR] ...`: HTTP + WebSocket server (docs/protocol.md).
+//  [--precision P] [--threads N] [--viewer DIR] [--vmc-allow LIST [--vmc-map FILE]] ...`:
+//  HTTP + WebSocket server (docs/protocol.md; VMC per session: docs/retarget.md).
 #include <cstdlib>
 
 #include "registry.hpp"
@@ -41,6 +42,11 @@ transgesture::cli::Register reg([](CLI::App& app) {
       ->check(CLI::PositiveNumber);
   c->add_option("--drain-timeout", s.drain_timeout, "Seconds SIGTERM/SIGINT waits for open sessions")
       ->check(CLI::NonNegativeNumber);
+  c->add_option("--vmc-allow", s.vmc_allow,
+                "VMC targets a session may ask for with ?vmc=HOST:PORT: comma-separated IP:PORT, IP:* (any port), "
+                "[IPv6]:PORT, 'loopback' (127.0.0.0/8 and ::1); default none: VMC off");
+  c->add_option("--vmc-map", s.vmc_map, "Humanoid map of the model's skeleton for VMC (JSON; default: built in)")
+      ->needs("--vmc-allow");
   c->callback([o] {
     using namespace transgesture;
     if (o->s.token.empty())

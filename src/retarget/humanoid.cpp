@@ -27,7 +27,7 @@ std::vector<HumanBone> make_bones() {
   const int chest = add("Chest", spine, up, forward, false);
   const int upper = add("UpperChest", chest, up, forward, false);
   const int neck = add("Neck", upper, up, forward, false);
-  const int head = add("Head", neck, up, forward, true);
+  add("Head", neck, up, forward, true);
   for (int i : {hips, spine, chest, upper, neck}) chain(i, i + 1);
   for (int s = 0; s < 2; ++s) {
     const std::string side = s ? "Right" : "Left";

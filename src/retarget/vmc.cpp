@@ -3,6 +3,10 @@
 
 #include <netdb.h>
 #include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <lo/lo.h>
 
@@ -10,8 +14,8 @@
 
 namespace transgesture {
 
-VmcEndpoint parse_vmc_endpoint(const std::string& spec) {
-  const std::string where = "--vmc '" + spec + "'";
+VmcEndpoint parse_vmc_endpoint(const std::string& spec, const std::string& option) {
+  const std::string where = option + " '" + spec + "'";
   VmcEndpoint e;
   std::string port;
   if (!spec.empty() && spec[0] == '[') {  // [IPv6]:PORT
@@ -43,8 +47,12 @@ VmcEndpoint parse_vmc_endpoint(const std::string& spec) {
   return e;
 }
 
-VmcSender::VmcSender(const VmcEndpoint& to, const Skeleton& skeleton, const double* reference, HumanoidMap map)
-    : where_("VMC to " + to.host + ":" + std::to_string(to.port)), skeleton_(skeleton), map_(std::move(map)) {
+VmcSender::VmcSender(const VmcEndpoint& to, const Skeleton& skeleton, const double* reference, HumanoidMap map,
+                     bool nonblocking)
+    : where_("VMC to " + to.host + ":" + std::to_string(to.port)),
+      skeleton_(skeleton),
+      map_(std::move(map)),
+      nonblocking_(nonblocking) {
   if (reference) {
     rig_ = std::make_unique<HumanoidRig>(skeleton_, map_, reference);
   } else {  // checked now on the offsets; placed by the first frame sent
@@ -59,18 +67,22 @@ VmcSender::VmcSender(const VmcEndpoint& to, const Skeleton& skeleton, const doub
   const std::string port = std::to_string(to.port);
   addrinfo hints{}, *found = nullptr;
   hints.ai_socktype = SOCK_DGRAM;
+  if (nonblocking) hints.ai_flags = AI_NUMERICHOST;
   if (const int rc = ::getaddrinfo(to.host.c_str(), port.c_str(), &hints, &found); rc != 0)
-    fail(where_, std::string("cannot resolve the host (") + gai_strerror(rc) + ")");
+    fail(where_, nonblocking && rc == EAI_NONAME ? std::string("the host must be an IP address")
+                                                 : std::string("cannot resolve the host (") + gai_strerror(rc) + ")");
+  const auto* a = reinterpret_cast<const char*>(found->ai_addr);
+  address_.assign(a, a + found->ai_addrlen);
+  fd_ = ::socket(found->ai_family, SOCK_DGRAM | SOCK_CLOEXEC | (nonblocking ? SOCK_NONBLOCK : 0), 0);
   ::freeaddrinfo(found);
-  address_ = lo_address_new_with_proto(LO_UDP, to.host.c_str(), port.c_str());
-  if (!address_) fail(where_, "liblo could not make the address");
+  if (fd_ < 0) fail(where_, std::string("cannot open a UDP socket: ") + std::strerror(errno));
 }
 
 VmcSender::~VmcSender() {
-  if (address_) lo_address_free(static_cast<lo_address>(address_));
+  if (fd_ >= 0) ::close(fd_);
 }
 
-void VmcSender::Send(const double* frame, double time) {
+void VmcSender::Encode(const double* frame, double time, std::vector<char>& out) {
   if (!rig_) rig_ = std::make_unique<HumanoidRig>(skeleton_, map_, frame);
   rig_->Read(frame, pose_);
   unity_local_pose(*rig_, pose_, bones_);
@@ -93,10 +105,23 @@ void VmcSender::Send(const double* frame, double time) {
   lo_message ok = lo_message_new();
   lo_message_add_int32(ok, 1);
   add("/VMC/Ext/OK", ok);
-  const lo_address a = static_cast<lo_address>(address_);
-  const int sent = lo_send_bundle(a, bundle);
+  size_t size = lo_bundle_length(bundle);
+  out.resize(size);
+  lo_bundle_serialise(bundle, out.data(), &size);
+  out.resize(size);
   lo_bundle_free_recursive(bundle);
-  if (sent < 0) fail(where_, std::string("send failed (") + lo_address_errstr(a) + ")");
+}
+
+bool VmcSender::Send(const double* frame, double time) {
+  Encode(frame, time, bytes_);
+  const auto* to = reinterpret_cast<const sockaddr*>(address_.data());
+  ssize_t sent;
+  do {
+    sent = ::sendto(fd_, bytes_.data(), bytes_.size(), MSG_NOSIGNAL, to, socklen_t(address_.size()));
+  } while (sent < 0 && errno == EINTR && !nonblocking_);
+  if (sent == ssize_t(bytes_.size())) return true;
+  if (nonblocking_) return false;
+  fail(where_, std::string("send failed (") + (sent < 0 ? std::strerror(errno) : "short datagram") + ")");
 }
 
 }  // namespace transgesture

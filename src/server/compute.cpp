@@ -205,6 +205,18 @@ bool ComputePool::round(Worker& w, std::vector<std::shared_ptr<SessionCore>>& se
   return more;
 }
 
+// The frame to the session's VMC target: a UDP send that never waits (a full socket buffer
+// drops the bundle, as UDP may), so compute never waits on the network.
+void ComputePool::send_vmc(SessionCore& s, int64_t k, const double* frame) {
+  bool sent = false;
+  try {
+    sent = s.vmc->Send(frame, double(k) / gen_.FrameRate());
+  } catch (const std::exception&) {  // the pose cannot be read: no more VMC for this session
+    s.vmc.reset();
+  }
+  ++(sent ? stats_.vmc_bundles_total : stats_.vmc_dropped_total);
+}
+
 // Queues the session's ready frames (and done, at the end).
 void ComputePool::emit(Worker& w, SessionCore& s) {
   while (s.stream.GetFrames(1, w.frame.data())) {
@@ -216,6 +228,7 @@ void ComputePool::emit(Worker& w, SessionCore& s) {
     else fmt_.Json(k, w.frame.data(), m.data);
     ++stats_.frames_generated_total;
     s.Push(std::move(m));
+    if (s.vmc) send_vmc(s, k, w.frame.data());
   }
   if (!s.stream.Done()) return;
   OutMsg done;

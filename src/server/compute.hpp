@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "retarget/vmc.hpp"
 #include "server/frame_format.hpp"
 #include "server/server.hpp"
 #include "transgesture/transgesture.hpp"
@@ -23,6 +24,7 @@ struct Stats {
   std::atomic<int64_t> frames_sent_total{0}, frames_generated_total{0}, bytes_sent_total{0};
   std::atomic<int64_t> slow_closes_total{0}, protocol_errors_total{0}, generate_requests_total{0};
   std::atomic<int64_t> http_requests_total{0}, steps_total{0}, stream_steps_total{0};
+  std::atomic<int64_t> vmc_sessions_total{0}, vmc_refused_total{0}, vmc_bundles_total{0}, vmc_dropped_total{0};
 };
 
 // One outgoing WebSocket message; close_code != 0: close with it after this message (or
@@ -59,6 +61,7 @@ struct SessionCore {
   bool finished_input = false, blocked = false;
   std::chrono::steady_clock::time_point blocked_since{};
   std::vector<float> work;
+  std::unique_ptr<VmcSender> vmc;  // non-blocking; each frame also goes there (or null)
 
   // Queues `m` (under mu) and kicks the writer when no write chain runs.
   void Push(OutMsg m);
@@ -80,6 +83,7 @@ class ComputePool {
   void run(Worker& w);
   bool round(Worker& w, std::vector<std::shared_ptr<SessionCore>>& sessions);
   void emit(Worker& w, SessionCore& s);
+  void send_vmc(SessionCore& s, int64_t k, const double* frame);
   const Generator& gen_;
   ServerOptions opt_;
   Stats& stats_;

@@ -1,23 +1,18 @@
 // What every connection of one server shares (Beast/Asio side).
 #pragma once
 #include <atomic>
-#include <boost/asio.hpp>
-#include <boost/beast.hpp>
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "server/beast.hpp"
 #include "server/compute.hpp"
 #include "server/server.hpp"
+#include "server/vmc_allow.hpp"
 
 namespace transgesture::server {
-
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-namespace websocket = beast::websocket;
-using tcp = asio::ip::tcp;
 
 struct Context {
   Context(const Generator& g, const ServerOptions& o) : gen(g), opt(o) {}
@@ -30,12 +25,15 @@ struct Context {
   std::atomic<bool> draining{false};
   std::atomic<int> generate_active{0};
   std::string info_json, skeleton_bvh;
+  VmcAllowList vmc_allow;               // empty: sessions may not ask for VMC
+  std::optional<HumanoidMap> vmc_map;   // when vmc_allow is not empty
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 };
 
 // A connection that asked for /v1/stream with valid parameters: runs the WebSocket session.
+// `vmc`: where the session's frames also go (or null).
 void start_ws_session(Context& ctx, beast::tcp_stream&& stream, http::request<http::string_body>&& req,
-                      const StreamOptions& so, int rate, bool f32);
+                      const StreamOptions& so, int rate, bool f32, std::unique_ptr<VmcSender> vmc);
 
 // Serves HTTP on a new connection (and hands upgrades to start_ws_session).
 void start_http_session(Context& ctx, tcp::socket&& socket);

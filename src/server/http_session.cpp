@@ -47,6 +47,10 @@ std::string stats_json(const Context& c) {
                       {"slow_closes_total", s.slow_closes_total.load()},
                       {"protocol_errors_total", s.protocol_errors_total.load()},
                       {"generate_requests_total", s.generate_requests_total.load()},
+                      {"vmc_sessions_total", s.vmc_sessions_total.load()},
+                      {"vmc_refused_total", s.vmc_refused_total.load()},
+                      {"vmc_bundles_total", s.vmc_bundles_total.load()},
+                      {"vmc_dropped_total", s.vmc_dropped_total.load()},
                       {"http_requests_total", s.http_requests_total.load()},
                       {"batched_steps_total", steps},
                       {"mean_batch", steps ? double(s.stream_steps_total) / double(steps) : 0.0},
@@ -199,6 +203,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     std::string why;
     const auto so = lookahead_of(ctx_, t, why);
     if (!so) return send(error(req, http::status::bad_request, why));
+    std::unique_ptr<VmcSender> vmc;
+    if (const auto v = t.query.find("vmc"); v != t.query.end()) {
+      http::status st = http::status::ok;
+      vmc = vmc_sender(v->second, st, why);
+      if (!vmc) {
+        ++ctx_.stats.vmc_refused_total;
+        return send(error(req, st, why));
+      }
+    }
     if (++ctx_.stats.sessions_active > ctx_.opt.max_sessions) {
       --ctx_.stats.sessions_active;
       ++ctx_.stats.sessions_rejected_total;
@@ -208,7 +221,25 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return send(res);
     }
     ++ctx_.stats.sessions_total;
-    start_ws_session(ctx_, std::move(stream_), std::move(req), *so, int(*rate), fmt == "f32");
+    if (vmc) ++ctx_.stats.vmc_sessions_total;
+    start_ws_session(ctx_, std::move(stream_), std::move(req), *so, int(*rate), fmt == "f32", std::move(vmc));
+  }
+
+  // ?vmc=HOST[:PORT]: a sender when the allow-list admits it; else null, the status and why.
+  std::unique_ptr<VmcSender> vmc_sender(const std::string& spec, http::status& st, std::string& why) {
+    st = http::status::forbidden;
+    if (ctx_.vmc_allow.Empty()) return why = "VMC is disabled on this server (serve --vmc-allow)", nullptr;
+    const auto target = parse_vmc_target(spec, why);
+    if (!target) return st = http::status::bad_request, nullptr;
+    if (!ctx_.vmc_allow.Allows(target->address, target->endpoint.port))
+      return why = "VMC target '" + spec + "' is not in this server's --vmc-allow list", nullptr;
+    try {
+      return std::make_unique<VmcSender>(target->endpoint, ctx_.gen.GetSkeleton(), nullptr, *ctx_.vmc_map, true);
+    } catch (const Error& e) {
+      st = http::status::internal_server_error;
+      why = e.what();
+      return nullptr;
+    }
   }
 
   void send(std::shared_ptr<Response> res) {

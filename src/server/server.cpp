@@ -37,6 +37,8 @@ void ServerOptions::Validate() const {
   need(max_buffered_frames >= 1, "max_buffered_frames", "must be >= 1");
   need(slow_timeout > 0, "slow_timeout", "must be > 0 s");
   need(drain_timeout >= 0, "drain_timeout", "must be >= 0 s");
+  VmcAllowList::Parse(vmc_allow);  // throws naming the entry
+  if (!vmc_map.empty() && vmc_allow.empty()) fail("--vmc-map", "needs --vmc-allow (VMC is off without it)");
 }
 
 fs::path default_viewer_dir() {
@@ -49,7 +51,16 @@ fs::path default_viewer_dir() {
 
 namespace {
 
-std::string info_json(const Generator& gen) {
+// Whether sessions may ask for VMC (not the allow-list itself: it names the operator's hosts).
+nlohmann::json vmc_info(const Context& ctx) {
+  nlohmann::json bones = nlohmann::json::array();
+  if (ctx.vmc_map)
+    for (size_t b = 0; b < human_bones().size(); ++b)
+      if (ctx.vmc_map->joint[b] >= 0) bones.push_back(human_bones()[b].name);
+  return {{"enabled", !ctx.vmc_allow.Empty()}, {"default_port", kVmcDefaultPort}, {"bones", bones}};
+}
+
+std::string info_json(const Generator& gen, const Context& ctx) {
   nlohmann::json joints = nlohmann::json::array(), channels = nlohmann::json::array();
   const Skeleton& sk = gen.GetSkeleton();
   for (int j : gen.PredictedJoints()) joints.push_back(sk.joints[size_t(j)].name);
@@ -78,6 +89,7 @@ std::string info_json(const Generator& gen) {
         {"smoothing_order", o.smoothing_order},
         {"weight_bytes", gen.WeightBytes()}}},
       {"formats", {"json", "f32"}},
+      {"vmc", vmc_info(ctx)},
       {"f32_frame_bytes", 8 + 4 * gen.NumChannels()}};
   return j.dump() + "\n";
 }
@@ -139,7 +151,9 @@ void run_server(const Generator& gen, const ServerOptions& options) {
     ctx.viewer = fs::canonical(options.viewer, ec);
     if (ec || !fs::is_directory(ctx.viewer)) fail("--viewer " + options.viewer.string(), "is not a folder");
   }
-  ctx.info_json = info_json(gen);
+  ctx.vmc_allow = VmcAllowList::Parse(options.vmc_allow);
+  if (!ctx.vmc_allow.Empty()) ctx.vmc_map = humanoid_map(gen.GetSkeleton(), options.vmc_map, "--vmc-map");
+  ctx.info_json = info_json(gen, ctx);
   Motion skel;
   skel.skeleton = gen.GetSkeleton();
   skel.frame_time = 1.0 / gen.FrameRate();

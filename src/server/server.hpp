@@ -23,6 +23,8 @@ struct ServerOptions {
   int max_buffered_frames = 300;      // per session, waiting for the socket (10 s at 30 fps)
   double slow_timeout = 5;            // s a session may stay at that bound, then close 4000
   double drain_timeout = 30;          // s SIGTERM/SIGINT waits for open sessions
+  std::string vmc_allow;              // VMC targets sessions may ask for (vmc_allow.hpp); empty: none
+  std::filesystem::path vmc_map;      // humanoid map of the model's skeleton; empty: built in
   void Validate() const;
 };
 

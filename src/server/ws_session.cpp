@@ -193,9 +193,10 @@ class WsSession : public SessionCore, public std::enable_shared_from_this<WsSess
 }  // namespace
 
 void start_ws_session(Context& ctx, beast::tcp_stream&& stream, http::request<http::string_body>&& req,
-                      const StreamOptions& so, int rate, bool f32) {
+                      const StreamOptions& so, int rate, bool f32, std::unique_ptr<VmcSender> vmc) {
   beast::get_lowest_layer(stream).expires_never();
   auto s = std::make_shared<WsSession>(ctx, std::move(stream), so, rate, f32);
+  s->vmc = std::move(vmc);  // before compute sees the session
   s->Start(std::move(req));
 }
 

@@ -6,8 +6,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <boost/asio.hpp>
-#include <boost/beast.hpp>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -18,16 +16,13 @@
 #include <vector>
 
 #include "model/model_file.hpp"
+#include "server/beast.hpp"
 #include "support/temp_dir.hpp"
 #include "transgesture/audio.hpp"
 
 namespace transgesture::test {
 
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-namespace websocket = beast::websocket;
-using tcp = asio::ip::tcp;
+using namespace net;
 
 // A small untrained model (deterministic weights) in `dir`.
 inline std::filesystem::path make_test_model(const std::filesystem::path& dir, int hidden = 32) {
