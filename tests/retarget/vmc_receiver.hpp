@@ -81,6 +81,11 @@ class Receiver {
  public:
   Receiver() {
     fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    // Room for a whole clip's bundles: a server session sends them as fast as it makes frames,
+    // and on a busy machine this thread may not run for a while (SO_RCVBUFFORCE past rmem_max).
+    const int bytes = 4 << 20;
+    if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof bytes) != 0)
+      ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);

@@ -107,6 +107,10 @@ TEST(VmcSessions, FramesGoToTheTargetAsStreamVmcSendsThem) {
   ASSERT_EQ(ws.Connect(server.Port(), "/v1/stream?rate=16000&vmc=" + to), 101);
   const size_t frames = stream_all(ws, pcm);
   const auto got = rx.Stop();
+  const auto stats = nlohmann::json::parse(http_get(server.Port(), "/v1/stats").body);
+  EXPECT_EQ(stats.at("vmc_sessions_total").get<int>(), 1);
+  EXPECT_EQ(stats.at("vmc_bundles_total").get<size_t>(), frames);  // the server sent every one
+  EXPECT_EQ(stats.at("vmc_dropped_total").get<int>(), 0);
   ASSERT_EQ(frames, expect.size());
   ASSERT_EQ(got.size(), frames);  // one bundle per frame, none lost on loopback, in order
   size_t differ = 0;
@@ -120,10 +124,6 @@ TEST(VmcSessions, FramesGoToTheTargetAsStreamVmcSendsThem) {
     EXPECT_GE(f.bones.size(), 20u);
   }
   EXPECT_GT(differ, got.size() / 2);  // the pose moves: equal bytes are a real comparison
-  const auto stats = nlohmann::json::parse(http_get(server.Port(), "/v1/stats").body);
-  EXPECT_EQ(stats.at("vmc_sessions_total").get<int>(), 1);
-  EXPECT_EQ(stats.at("vmc_bundles_total").get<size_t>(), frames);
-  EXPECT_EQ(stats.at("vmc_dropped_total").get<int>(), 0);
 }
 
 TEST(VmcSessions, TargetsOutsideTheAllowListAreRefusedAndOthersKeepWorking) {
@@ -154,7 +154,7 @@ TEST(VmcSessions, TargetsOutsideTheAllowListAreRefusedAndOthersKeepWorking) {
   EXPECT_EQ(bystander.CloseCode(), 1000);
   EXPECT_GT(msgs.size(), 20u);
   const auto stats = nlohmann::json::parse(http_get(server.Port(), "/v1/stats").body);
-  EXPECT_EQ(stats.at("vmc_refused_total").get<int>(), 10);
+  EXPECT_EQ(stats.at("vmc_refused_total").get<int>(), 2 * 10);  // WsClient asks a declined upgrade twice
   EXPECT_EQ(stats.at("vmc_sessions_total").get<int>(), 1);
 }
 
