@@ -1,12 +1,10 @@
 // `transgesture-bench stream [--json] [--quant fp32|fp16|int16|int8]`: per-frame compute of one
-// stream (network + smoothing + Euler, MFCC separately), generate on a 60 s clip end to end
+// stream on one and on two threads (network + smoothing + Euler, MFCC separately), generate on a 60 s clip end to end
 // (read WAV, write BVH) and the number of concurrent real-time streams with batched steps on
 // `--threads` threads. Compare with tests/reference/bench_torch_stream.py.
 #include <time.h>
 
 #include <algorithm>
-#include <atomic>
-#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +21,7 @@
 #include "transgesture/transgesture.hpp"
 #include "util/cpu.hpp"
 #include "util/parallel.hpp"
+#include "util/spin_worker.hpp"
 
 namespace {
 
@@ -37,9 +36,9 @@ struct Options {
   bool skip_streams = false;
 };
 
-double thread_cpu_us() {
+double cpu_us(clockid_t clock) {
   timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  clock_gettime(clock, &ts);
   return 1e6 * double(ts.tv_sec) + 1e-3 * double(ts.tv_nsec);
 }
 
@@ -96,8 +95,8 @@ double blas_floor_us(int hidden, int frames) {
 
 // The machine's floor for one frame: one plain matrix-vector product (our kernel, no gates,
 // no LayerNorm, no dependencies between layers) over as many weight bytes as the model's,
-// in its precision, on `threads` threads (1 or 2; two take half the rows each, a spin
-// handoff, no system call per frame). Median microseconds per product.
+// in its precision, on `threads` threads (1 or 2; two take half the rows each, handed off
+// as the two-thread stream does: SpinWorker, no system call per frame). Median µs/product.
 double matvec_floor_us(const Generator& gen, Precision p, int threads, int frames) {
   const int in = 256;
   const int bytes_per = p == Precision::fp32 ? 4 : p == Precision::int8 ? 1 : 2;
@@ -105,59 +104,67 @@ double matvec_floor_us(const Generator& gen, Precision p, int threads, int frame
   std::vector<float> w(size_t(rows) * in), bias(rows, 0.f), x(in, 0.5f), y(rows);
   for (size_t i = 0; i < w.size(); ++i) w[i] = float(int(i % 61) - 30) / 300.f;
   const int half = rows / 2;
-  std::vector<detail::PackedLinear> parts;
-  if (threads == 1) parts.emplace_back(w.data(), bias.data(), rows, in, p);
-  else for (int h = 0; h < 2; ++h) parts.emplace_back(w.data() + size_t(h) * half * in, bias.data(), half, in, p);
-  std::vector<float> sc0(4 * in), sc1(4 * in);
-  std::atomic<int> go{0}, done{0};
-  std::atomic<bool> stop{false};
-  std::thread helper;
-  if (threads == 2)
-    helper = std::thread([&] {
-      int seen = 0;
-      while (!stop.load(std::memory_order_acquire)) {
-        if (go.load(std::memory_order_acquire) == seen) continue;
-        ++seen;
-        parts[1].apply(1, x.data(), in, y.data() + half, half, sc1.data());
-        done.store(seen, std::memory_order_release);
-      }
-    });
+  struct Part {
+    detail::PackedLinear l;
+    const float* x;
+    float* y;
+    std::vector<float> scratch;
+    void apply() { l.apply(1, x, l.in, y, l.out, scratch.data()); }
+  };
+  std::vector<Part> parts;
+  if (threads == 1) parts.push_back({{w.data(), bias.data(), rows, in, p}, x.data(), y.data(), std::vector<float>(4 * in)});
+  else
+    for (int h = 0; h < 2; ++h)
+      parts.push_back({{w.data() + size_t(h) * half * in, bias.data(), half, in, p}, x.data(), y.data() + h * half,
+                       std::vector<float>(4 * in)});
+  std::unique_ptr<SpinWorker> helper;
+  if (threads == 2) helper = std::make_unique<SpinWorker>();
   std::vector<double> us;
   for (int f = 0; f < frames; ++f) {
     const auto t0 = Clock::now();
-    if (threads == 2) go.store(f + 1, std::memory_order_release);
-    parts[0].apply(1, x.data(), in, y.data(), rows, sc0.data());
-    if (threads == 2)
-      while (done.load(std::memory_order_acquire) != f + 1) {
-      }
+    if (helper) helper->post([](void* q) { static_cast<Part*>(q)->apply(); }, &parts[1]);
+    parts[0].apply();
+    if (helper) helper->wait();
     us.push_back(1e6 * secs(t0));
   }
-  stop = true;
-  if (helper.joinable()) helper.join();
   return pct(us, 0.5);
 }
 
-void per_frame(const Options& o, const Generator& gen, const Audio& a) {
-  Stream s = gen.CreateStream();
+struct FrameTimes {
+  double median, p99, thread_cpu, process_cpu;  // µs per frame (CPU: medians)
+};
+
+// One stream stepped frame by frame through its own path (Stream::Decode's: on 1 or 2
+// threads), each step timed: wall, the caller's thread CPU, the process CPU (with a worker).
+FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, int threads, double* mfcc_us) {
+  Stream s = gen.CreateStream(StreamOptions{-1, threads});
   const size_t n = std::min(a.samples.size(), size_t((o.frames + 20) / 30.0 * 16000));
   auto t0 = Clock::now();
   s.AcceptWaveform(16000, a.samples.data(), n);
-  const double mfcc_us = 1e6 * secs(t0) / double(s.PendingSteps());
-  StepBatch ws(gen, 1);
+  if (mfcc_us) *mfcc_us = 1e6 * secs(t0) / double(s.PendingSteps());
+  const detail::GeneratorImpl& impl = detail::Access::impl(gen);
+  detail::BatchBuffers& solo = detail::Access::solo(s);
   Stream* p = &s;
-  std::vector<double> us, cpu, frame(gen.NumChannels());
-  for (int k = 0; k < 20; ++k) gen.Step({&p, 1}, ws);  // warm-up
+  std::vector<double> us, cpu, pcpu, frame(gen.NumChannels());
+  for (int k = 0; k < 20; ++k) detail::Access::step(impl, {&p, 1}, solo);  // warm-up
   while (s.GetFrames(1, frame.data())) {
   }
   while (s.PendingSteps() > 0 && int(us.size()) < o.frames) {
     t0 = Clock::now();
-    const double c0 = thread_cpu_us();
-    gen.Step({&p, 1}, ws);
-    cpu.push_back(thread_cpu_us() - c0);
+    const double c0 = cpu_us(CLOCK_THREAD_CPUTIME_ID), p0 = cpu_us(CLOCK_PROCESS_CPUTIME_ID);
+    detail::Access::step(impl, {&p, 1}, solo);
+    cpu.push_back(cpu_us(CLOCK_THREAD_CPUTIME_ID) - c0);
+    pcpu.push_back(cpu_us(CLOCK_PROCESS_CPUTIME_ID) - p0);
     us.push_back(1e6 * secs(t0));
     while (s.GetFrames(1, frame.data())) {
     }
   }
+  return {pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), pct(pcpu, 0.5)};
+}
+
+void per_frame(const Options& o, const Generator& gen, const Audio& a) {
+  double mfcc_us = 0;
+  const FrameTimes t1 = time_frames(o, gen, a, 1, &mfcc_us), t2 = time_frames(o, gen, a, 2, nullptr);
   const double floor = blas_floor_us(o.hidden, 300);
   const Precision prec = parse_precision(o.quant);
   const double mv1 = matvec_floor_us(gen, prec, 1, 1000), mv2 = matvec_floor_us(gen, prec, 2, 1000);
@@ -165,16 +172,22 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
     std::printf("{\"bench\": \"blas_floor\", \"us_per_frame_median\": %.2f}\n", floor);
     std::printf("{\"bench\": \"matvec_floor\", \"quant\": \"%s\", \"us_1_thread\": %.2f, \"us_2_threads\": %.2f}\n",
                 o.quant.c_str(), mv1, mv2);
-    std::printf("{\"bench\": \"stream\", \"quant\": \"%s\", \"us_per_frame_median\": %.2f, \"us_per_frame_p99\": %.2f, "
-                "\"cpu_us_per_frame_median\": %.2f, \"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
-                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), mfcc_us, gen.WeightBytes());
+    int threads = 1;
+    for (const FrameTimes& t : {t1, t2})
+      std::printf("{\"bench\": \"stream\", \"quant\": \"%s\", \"threads\": %d, \"us_per_frame_median\": %.2f, "
+                  "\"us_per_frame_p99\": %.2f, \"cpu_us_per_frame_median\": %.2f, \"process_cpu_us_per_frame_median\": %.2f, "
+                  "\"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
+                  o.quant.c_str(), threads++, t.median, t.p99, t.thread_cpu, t.process_cpu, mfcc_us, gen.WeightBytes());
   } else {
     std::printf("blas_floor: %.1f us/frame (plain OpenBLAS fp32 products over the same weights)\n", floor);
     std::printf("matvec_floor (%s): %.1f us on 1 thread, %.1f on 2 (one matrix-vector product over the same weight bytes)\n",
                 o.quant.c_str(), mv1, mv2);
-    std::printf("stream (%s): %.1f us/frame median, %.1f p99 (network + smoothing + Euler, one stream); "
-                "thread CPU time %.1f us/frame median; MFCC %.1f us/frame; weights %.2f MB\n",
-                o.quant.c_str(), pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), mfcc_us, gen.WeightBytes() / 1e6);
+    int threads = 1;
+    for (const FrameTimes& t : {t1, t2})
+      std::printf("stream (%s, %d thread%s): %.1f us/frame median, %.1f p99 (network + smoothing + Euler, one stream); "
+                  "CPU time per frame %.1f us this thread, %.1f us the process\n",
+                  o.quant.c_str(), threads, threads > 1 ? "s" : "", t.median, t.p99, t.thread_cpu, t.process_cpu), ++threads;
+    std::printf("MFCC %.1f us/frame; weights %.2f MB\n", mfcc_us, gen.WeightBytes() / 1e6);
   }
   std::fflush(stdout);
 }

@@ -88,6 +88,12 @@ struct StreamOptions {
   // (K = 0: causal, a one-sided fit evaluated at the newest frame). Without smoothing only
   // -1 and 0 are valid (both: no smoothing).
   int lookahead = -1;
+  // Threads of this stream's Decode(), 1 or 2. With 2, a worker thread created with the stream
+  // runs the audio encoder while the caller runs the prediction network (they meet for the
+  // joint network): the same frames, bitwise, in less time per frame on an otherwise idle
+  // core, for the cost of that core (the worker spins ~1 ms after each frame before it sleeps).
+  // Generator::Step (many streams, batched) and generate() ignore it.
+  int threads = 1;
   void Validate(const Generator& gen) const;  // throws Error naming the bad value
 };
 
@@ -180,7 +186,7 @@ class Stream {
   friend class Generator;
   friend class StepBatch;
   friend struct detail::Access;
-  Stream(std::shared_ptr<const detail::GeneratorImpl> g, int lookahead);
+  Stream(std::shared_ptr<const detail::GeneratorImpl> g, int lookahead, int threads);
   std::shared_ptr<const detail::GeneratorImpl> gen_;
   std::unique_ptr<detail::StreamBuffers> buf_;
   std::unique_ptr<detail::BatchBuffers> solo_;  // batch of one for Decode()

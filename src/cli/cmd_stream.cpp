@@ -1,4 +1,4 @@
-// `transgesture stream --model M [--rate 16000] [--format jsonl|bvh-frames] [--lookahead K]`:
+// `transgesture stream --model M [--rate 16000] [--format jsonl|bvh-frames] [--lookahead K] [--threads 1|2]`:
 // raw s16le mono PCM on stdin -> one line per frame on stdout, written and flushed as soon as it
 // is ready; the tail is flushed at end of input and a latency summary goes to stderr.
 // `--vmc HOST[:PORT]` also sends each frame as VMC protocol (OSC) to an avatar application,
@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 
 struct Options {
   std::string model, format = "jsonl", precision = "fp32", vmc, vmc_map;
-  int rate = 16000, window = 13, order = 3, lookahead = -1;
+  int rate = 16000, window = 13, order = 3, lookahead = -1, threads = 1;
   bool no_smoothing = false;
 };
 
@@ -87,7 +87,7 @@ void run(const Options& o) {
   go.smoothing_order = o.order;
   const Generator gen = Generator::Load(o.model, go);
   VmcOut vmc(o, gen);
-  Stream s = gen.CreateStream(StreamOptions{o.lookahead});
+  Stream s = gen.CreateStream(StreamOptions{o.lookahead, o.threads});
   const server::FrameFormatter fmt(gen);
   std::vector<unsigned char> bytes(4096 + 1);
   std::vector<float> samples(bytes.size() / 2);
@@ -160,6 +160,10 @@ transgesture::cli::Register reg([](CLI::App& app) {
                 "Smoothing look-ahead in frames, 0 (causal) to (window-1)/2 (the default, centred)")
       ->check(CLI::Range(0, 50000));
   c->add_option("--precision", opt->precision, "Weight storage: fp32 | fp16 | int16 | int8");
+  c->add_option("--threads", opt->threads,
+                "1, or 2: the audio encoder on a second core, the prediction network on this one (same frames, "
+                "less compute per frame, one more busy core)")
+      ->check(CLI::Range(1, 2));
   c->add_option("--vmc", opt->vmc,
                 "Also send each frame to HOST[:PORT] (default port 39539) as VMC protocol (humanoid bones, Unity "
                 "frame), paced to the frame rate: VSeeFace, Warudo, EVMC4U, VMC4UE (docs/retarget.md)")

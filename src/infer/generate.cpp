@@ -69,7 +69,10 @@ bool is_wav(const fs::path& p) {
 Generated generate(const Generator& gen, const Audio& audio, const std::string& name,
                    const StreamOptions& options) {
   if (audio.samples.empty()) fail(name, "audio has no samples");
-  Stream s = gen.CreateStream(options);
+  options.Validate(gen);
+  StreamOptions one = options;
+  one.threads = 1;  // the encoder runs batched here; the stream's own step is not used
+  Stream s = gen.CreateStream(one);
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
   detail::EncoderBuffers eb(impl.packed, 256);
   detail::BatchBuffers b(impl.packed, 1);

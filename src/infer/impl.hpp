@@ -10,6 +10,7 @@
 #include "motion/skeleton.hpp"
 #include "transgesture/mfcc.hpp"
 #include "transgesture/transgesture.hpp"
+#include "util/spin_worker.hpp"
 
 namespace transgesture::detail {
 
@@ -56,20 +57,42 @@ uint16_t f16_from_f32(float f);
 // Name of the SIMD target the kernels run on (e.g. "AVX2", "AVX3", "NEON", "EMU128").
 const char* dispatched_target();
 
+// Scratch of one network's step on up to `cap` streams.
+struct NetScratch {
+  NetScratch(const PackedModel& m, int cap);
+  std::vector<float> a, u, gi, gh, scratch;  // [cap, H] twice, [cap, 3H] twice, 4 padded rows
+};
+
+struct BatchBuffers;
+// StreamOptions::threads = 2: the audio encoder's step runs on a worker thread (created with
+// the stream) while the caller runs the prediction network; they join for the joint network.
+struct EncoderThread {
+  explicit EncoderThread(const PackedModel& m) : s(m, 1) {}
+  NetScratch s;               // the worker's own
+  const PackedNet* net = nullptr;
+  BatchBuffers* b = nullptr;  // the job: net over b's x_enc, h_enc -> e_enc
+  int batch = 0;
+  SpinWorker worker;          // last: joined before the rest goes
+};
+
 // Scratch of one batched step on up to `cap` streams.
 struct BatchBuffers {
-  BatchBuffers(const PackedModel& m, int cap);
+  BatchBuffers(const PackedModel& m, int cap, int threads = 1);  // threads: 1 or 2
+  ~BatchBuffers();
   int cap;
   std::vector<Stream*> active;
   // Per net: input [cap, in_stride]; GRU states [layers][cap, H]; e [cap, H].
-  std::vector<float> x_enc, x_pre, a, u, gi, gh, e_enc, e_pre, out, scratch;
+  std::vector<float> x_enc, x_pre, e_enc, e_pre, out;
+  NetScratch s;
   std::vector<std::vector<float>> h_enc, h_pre;
+  std::unique_ptr<EncoderThread> enc_thread;  // threads = 2 only
   // Offline: the encoder outputs [B, H] computed beforehand (encode_frames); then the step
   // runs only the prediction and joint networks (x_enc and h_enc are left as they are).
   const float* e_enc_given = nullptr;
 };
 
-// One batched step: reads x_enc/x_pre and h_enc/h_pre, writes them and out [B, D].
+// One batched step: reads x_enc/x_pre and h_enc/h_pre, writes them and out [B, D]. With an
+// enc_thread the encoder runs there; the arithmetic is the same, so are the outputs (bitwise).
 void packed_step(const PackedModel& m, BatchBuffers& b, int batch);
 
 // The audio encoder over up to `cap` frames of one clip at once: the input projections as
@@ -130,6 +153,8 @@ struct Access {
   static const ModelBundle& model(const Generator& g) { return g.impl_->bundle; }
   // Generator::Step and Stream::Decode: one batched network step per chunk of streams.
   static int step(const GeneratorImpl& g, std::span<Stream* const> streams, BatchBuffers& b);
+  // A stream's own batch of one (Decode's; with its encoder thread if threads = 2).
+  static BatchBuffers& solo(Stream& s) { return *s.solo_; }
   // Offline: steps every pending frame of `s`, the encoder batched over them (generate.cpp).
   static void decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b);
 };

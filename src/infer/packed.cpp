@@ -46,7 +46,7 @@ void gru_cell(int batch, int h, float* gi, const float* gh, float* hs) {
   }
 }
 
-void net_step(const PackedNet& n, BatchBuffers& b, int B, const float* x, std::vector<std::vector<float>>& hs,
+void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vector<std::vector<float>>& hs,
               float* e) {
   const int H = n.h;
   float* sc = b.scratch.data();
@@ -66,6 +66,10 @@ void net_step(const PackedNet& n, BatchBuffers& b, int B, const float* x, std::v
 
 int pad(int n) { return (n + kPad - 1) / kPad * kPad; }
 
+void encoder_job(void* p) {
+  auto& t = *static_cast<EncoderThread*>(p);
+  net_step(*t.net, t.s, t.batch, t.b->x_enc.data(), t.b->h_enc, t.b->e_enc.data());
+}
 
 }  // namespace
 
@@ -162,30 +166,45 @@ PackedModel pack_model(const ModelBundle& model, Precision p) {
   return m;
 }
 
-BatchBuffers::BatchBuffers(const PackedModel& m, int cap_) : cap(cap_) {
+NetScratch::NetScratch(const PackedModel& m, int cap) {
+  const size_t B = cap, H = m.h;
+  a.assign(B * H, 0.f);
+  u.assign(B * H, 0.f);
+  gi.assign(B * 3 * H, 0.f);
+  gh.assign(B * 3 * H, 0.f);
+  scratch.assign(4 * size_t(std::max({m.enc.in_stride, m.pre.in_stride, pad(int(H))})), 0.f);
+}
+
+BatchBuffers::BatchBuffers(const PackedModel& m, int cap_, int threads) : cap(cap_), s(m, std::max(cap_, 1)) {
   if (cap < 1) fail("StepBatch", "capacity must be at least 1");
   const size_t B = cap, H = m.h;
   active.reserve(B);
   x_enc.assign(B * m.enc.in_stride, 0.f);
   x_pre.assign(B * m.pre.in_stride, 0.f);
-  for (auto* v : {&a, &u, &e_enc, &e_pre}) v->assign(B * H, 0.f);
-  gi.assign(B * 3 * H, 0.f);
-  gh.assign(B * 3 * H, 0.f);
+  e_enc.assign(B * H, 0.f);
+  e_pre.assign(B * H, 0.f);
   out.assign(B * m.d, 0.f);
-  scratch.assign(4 * size_t(std::max({m.enc.in_stride, m.pre.in_stride, pad(int(H))})), 0.f);
   h_enc.assign(m.enc.layers, std::vector<float>(B * H, 0.f));
   h_pre.assign(m.pre.layers, std::vector<float>(B * H, 0.f));
+  if (threads == 2) enc_thread = std::make_unique<EncoderThread>(m);
 }
+BatchBuffers::~BatchBuffers() = default;
 
 void packed_step(const PackedModel& m, BatchBuffers& b, int B) {
-  if (b.e_enc_given)
+  EncoderThread* t = b.e_enc_given ? nullptr : b.enc_thread.get();
+  if (b.e_enc_given) {
     std::copy_n(b.e_enc_given, size_t(B) * m.h, b.e_enc.data());
-  else
-    net_step(m.enc, b, B, b.x_enc.data(), b.h_enc, b.e_enc.data());
-  net_step(m.pre, b, B, b.x_pre.data(), b.h_pre, b.e_pre.data());
+  } else if (t) {
+    t->net = &m.enc, t->b = &b, t->batch = B;
+    t->worker.post(encoder_job, t);
+  } else {
+    net_step(m.enc, b.s, B, b.x_enc.data(), b.h_enc, b.e_enc.data());
+  }
+  net_step(m.pre, b.s, B, b.x_pre.data(), b.h_pre, b.e_pre.data());
+  if (t) t->worker.wait();  // rethrows what the encoder threw
   const size_t n = size_t(B) * m.h;
   for (size_t i = 0; i < n; ++i) b.e_enc[i] += b.e_pre[i];
-  m.joint.apply(B, b.e_enc.data(), m.h, b.out.data(), m.d, b.scratch.data());
+  m.joint.apply(B, b.e_enc.data(), m.h, b.out.data(), m.d, b.s.scratch.data());
   AVec o(b.out.data(), Eigen::Index(B) * m.d);
   o = o.tanh();
 }

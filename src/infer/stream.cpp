@@ -187,12 +187,14 @@ void StreamOptions::Validate(const Generator& gen) const {
   if (lookahead < -1 || lookahead > max)
     fail("StreamOptions.lookahead", "must be in 0.." + std::to_string(max) + " frames (or -1 for " +
                                         std::to_string(max) + "), got " + std::to_string(lookahead));
+  if (threads != 1 && threads != 2)
+    fail("StreamOptions.threads", "must be 1 or 2, got " + std::to_string(threads));
 }
 
 Stream Generator::CreateStream(const StreamOptions& options) const {
   options.Validate(*this);
   const int k = options.lookahead < 0 ? SmoothingLookahead() : options.lookahead;
-  return Stream(impl_, k);
+  return Stream(impl_, k, options.threads);
 }
 const GeneratorOptions& Generator::Options() const { return impl_->options; }
 const Skeleton& Generator::GetSkeleton() const { return impl_->skeleton.skeleton; }
@@ -265,10 +267,10 @@ int Access::step(const GeneratorImpl& g, std::span<Stream* const> streams, Batch
 
 // ---- Stream
 
-Stream::Stream(std::shared_ptr<const GeneratorImpl> g, int lookahead)
+Stream::Stream(std::shared_ptr<const GeneratorImpl> g, int lookahead, int threads)
     : gen_(std::move(g)),
       buf_(std::make_unique<StreamBuffers>(*gen_, lookahead)),
-      solo_(std::make_unique<detail::BatchBuffers>(gen_->packed, 1)) {}
+      solo_(std::make_unique<detail::BatchBuffers>(gen_->packed, 1, threads)) {}
 Stream::~Stream() = default;
 Stream::Stream(Stream&&) noexcept = default;
 Stream& Stream::operator=(Stream&&) noexcept = default;

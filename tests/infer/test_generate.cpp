@@ -201,7 +201,8 @@ struct PipeRun {
   std::string err;
 };
 
-PipeRun pipe_stream(const std::string& format, const std::vector<int16_t>& pcm, size_t half, size_t want_early) {
+PipeRun pipe_stream(const std::string& format, const std::vector<int16_t>& pcm, size_t half, size_t want_early,
+                    const std::vector<std::string>& extra = {}) {
   int in[2], out[2];
   EXPECT_EQ(::pipe(in), 0);
   EXPECT_EQ(::pipe(out), 0);
@@ -214,7 +215,12 @@ PipeRun pipe_stream(const std::string& format, const std::vector<int16_t>& pcm, 
     ::close(out[0]);
     const std::string cli = TG_CLI_PATH, m = model_path().string(), e = errf.string();
     std::freopen(e.c_str(), "w", stderr);
-    ::execl(cli.c_str(), cli.c_str(), "stream", "--model", m.c_str(), "--format", format.c_str(), (char*)nullptr);
+    std::vector<std::string> args{cli, "stream", "--model", m, "--format", format};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(cli.c_str(), argv.data());
     ::_exit(127);
   }
   ::close(in[0]);
@@ -307,4 +313,18 @@ TEST(Generate, StreamCliBvhFramesAreMotionLines) {
     for (; in >> v; ++c) ASSERT_NEAR(v, g.motion.Frame(k)[c], 1e-6);
     EXPECT_EQ(c, channels);
   }
+}
+
+TEST(Generate, StreamCliOnTwoThreadsPrintsTheSameLines) {
+  const fs::path wav = dir() / "t.wav";
+  write_wav(wav, tone(1.5, 4));
+  std::vector<int16_t> pcm;
+  for (float v : read_audio(wav).samples) pcm.push_back(int16_t(std::lrint(v * 32768.f)));
+  const PipeRun one = pipe_stream("bvh-frames", pcm, pcm.size() / 3, 0);
+  const PipeRun two = pipe_stream("bvh-frames", pcm, pcm.size() / 3, 0, {"--threads", "2"});
+  ASSERT_EQ(int(one.lines.size()), expected(wav).motion.num_frames);
+  EXPECT_EQ(one.lines, two.lines);
+  std::string err;
+  const int bad = run_cli("stream --model '" + model_path().string() + "' --threads 3 </dev/null", &err);
+  EXPECT_EQ(WEXITSTATUS(bad), 2) << err;
 }

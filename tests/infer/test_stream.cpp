@@ -229,12 +229,13 @@ TEST(Stream, FramesArriveWithExactlyTheStatedLookahead) {
 }
 
 TEST(Stream, SteadyStateStreamingDoesNotAllocate) {
-  for (Precision p : {Precision::fp32, Precision::int8}) {
+  for (Precision p : {Precision::fp32, Precision::int8})
+  for (int threads : {1, 2}) {  // 2: neither does the encoder's worker thread
     GeneratorOptions o;
     o.precision = p;
     const Generator gen = detail::Access::make(bundle(), o);
     const Audio a = speech(4.0);
-    Stream s = gen.CreateStream();
+    Stream s = gen.CreateStream(StreamOptions{-1, threads});
     std::vector<double> frame(gen.NumChannels());
     std::vector<float> raw(54);
     long during = -1;
@@ -246,7 +247,7 @@ TEST(Stream, SteadyStateStreamingDoesNotAllocate) {
       }
     }
     during = g_allocs.load() - during;
-    EXPECT_EQ(during, 0) << to_string(p);
+    EXPECT_EQ(during, 0) << to_string(p) << ", threads " << threads;
     EXPECT_GT(s.NextFrame(), 100);
   }
 }

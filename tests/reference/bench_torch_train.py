@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """PyTorch speed reference for `transgesture-bench train`: the same network, loss and Adam
-(float32, torch.set_num_threads(2)), training frames/s per feedback mode, printed as
-{"bench": "train", "feedback": MODE, "frames_per_s": N} lines. Not a test; run by hand:
+(float32, torch.set_num_threads(2)), training frames/s (and per CPU-second) per feedback mode, printed as
+{"bench": "train", "feedback": MODE, "frames_per_s": N, "frames_per_cpu_s": C} lines. Not a test; run by hand:
   /usr/bin/python3 tests/reference/bench_torch_train.py [--steps 3] [--threads 2]
 """
 import argparse
@@ -81,12 +81,13 @@ def main():
             loss_fn(model(x, y, mode, 0.5), y).backward()
             opt.step()
         step()  # warm-up
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()  # process_time: CPU of all threads
         for _ in range(a.steps):
             step()
-        fps = a.batch * a.chunk * a.steps / (time.perf_counter() - t0)
-        print(json.dumps({"bench": "train", "feedback": mode, "frames_per_s": round(fps, 1)}),
-              flush=True)
+        frames = a.batch * a.chunk * a.steps
+        fps, cps = frames / (time.perf_counter() - t0), frames / (time.process_time() - c0)
+        print(json.dumps({"bench": "train", "feedback": mode, "frames_per_s": round(fps, 1),
+                          "frames_per_cpu_s": round(cps, 1)}), flush=True)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,39 @@
+// A persistent helper thread for one caller, handed one job at a time through atomics: while
+// jobs follow each other closely there is no system call, lock or allocation per job (both
+// sides spin with a CPU pause). An idle worker spins ~100 µs, then yields until ~1 ms, then
+// sleeps on a futex (std::atomic::wait); only the post after such a sleep makes a system call.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <exception>
+#include <thread>
+
+namespace transgesture {
+
+class SpinWorker {
+ public:
+  SpinWorker();   // starts the thread
+  ~SpinWorker();  // runs a job still posted, then joins (its exception, if any, is dropped)
+  SpinWorker(const SpinWorker&) = delete;
+  SpinWorker& operator=(const SpinWorker&) = delete;
+
+  // Runs fn(arg) on the worker. The previous job must have been waited for.
+  void post(void (*fn)(void*), void* arg);
+  // Returns once the posted job has finished (its writes are then visible to the caller);
+  // rethrows what it threw. Spins, then yields if the worker is slow (preempted).
+  void wait();
+
+ private:
+  void loop();
+  // The job counters on their own cache lines: each is written by one side only.
+  alignas(64) std::atomic<uint32_t> posted_{0};
+  alignas(64) std::atomic<uint32_t> done_{0};
+  alignas(64) std::atomic<bool> sleeping_{false};
+  std::atomic<bool> stop_{false};
+  void (*fn_)(void*) = nullptr;
+  void* arg_ = nullptr;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: started once everything above exists
+};
+
+}  // namespace transgesture
