@@ -41,8 +41,13 @@ constexpr auto kYield = std::chrono::milliseconds(1);
 SpinWorker::SpinWorker() : thread_([this] { loop(); }) {}
 
 SpinWorker::~SpinWorker() {
-  stop_.store(true, std::memory_order_seq_cst);
-  posted_.notify_one();  // wakes a sleeping worker (posted_ is unchanged: it sees stop_)
+  try {
+    wait();  // a job still posted finishes first
+  } catch (...) {
+  }
+  fn_ = nullptr;  // the job that stops the loop (a change of posted_: no wake-up is lost)
+  posted_.fetch_add(1, std::memory_order_seq_cst);
+  posted_.notify_one();
   thread_.join();
 }
 
@@ -63,24 +68,20 @@ void SpinWorker::wait() {
 void SpinWorker::loop() {
   uint32_t seen = 0;
   for (;;) {
-    auto work = [&] { return posted_.load(std::memory_order_acquire) != seen || stop_.load(std::memory_order_acquire); };
-    if (!spin_until(work, kSpin, kYield)) {
+    auto posted = [&] { return posted_.load(std::memory_order_acquire) != seen; };
+    if (!spin_until(posted, kSpin, kYield)) {
       sleeping_.store(true, std::memory_order_seq_cst);
-      while (posted_.load(std::memory_order_seq_cst) == seen && !stop_.load(std::memory_order_seq_cst))
-        posted_.wait(seen, std::memory_order_seq_cst);
+      while (posted_.load(std::memory_order_seq_cst) == seen) posted_.wait(seen, std::memory_order_seq_cst);
       sleeping_.store(false, std::memory_order_relaxed);
     }
-    if (posted_.load(std::memory_order_acquire) != seen) {
-      ++seen;
-      try {
-        fn_(arg_);
-      } catch (...) {
-        error_ = std::current_exception();
-      }
-      done_.store(seen, std::memory_order_release);  // publishes the job's writes and error_
-    } else if (stop_.load(std::memory_order_acquire)) {
-      return;
+    ++seen;
+    if (!fn_) return;
+    try {
+      fn_(arg_);
+    } catch (...) {
+      error_ = std::current_exception();
     }
+    done_.store(seen, std::memory_order_release);  // publishes the job's writes and error_
   }
 }
 

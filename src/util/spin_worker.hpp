@@ -17,7 +17,7 @@ class SpinWorker {
   SpinWorker(const SpinWorker&) = delete;
   SpinWorker& operator=(const SpinWorker&) = delete;
 
-  // Runs fn(arg) on the worker. The previous job must have been waited for.
+  // Runs fn(arg) (fn not null) on the worker. The previous job must have been waited for.
   void post(void (*fn)(void*), void* arg);
   // Returns once the posted job has finished (its writes are then visible to the caller);
   // rethrows what it threw. Spins, then yields if the worker is slow (preempted).
@@ -29,8 +29,7 @@ class SpinWorker {
   alignas(64) std::atomic<uint32_t> posted_{0};
   alignas(64) std::atomic<uint32_t> done_{0};
   alignas(64) std::atomic<bool> sleeping_{false};
-  std::atomic<bool> stop_{false};
-  void (*fn_)(void*) = nullptr;
+  void (*fn_)(void*) = nullptr;  // nullptr: stop
   void* arg_ = nullptr;
   std::exception_ptr error_;
   std::thread thread_;  // last: started once everything above exists

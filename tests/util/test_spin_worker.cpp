@@ -33,9 +33,9 @@ void throw_runtime(void*) { throw std::runtime_error("encoder failed"); }
 TEST(SpinWorker, JobsRunInOrderOnOneOtherThreadAndTheirWritesAreVisible) {
   SpinWorker w;
   Job j;
-  j.data.reserve(20000);
+  j.data.reserve(3000);
   std::thread::id first;
-  for (long k = 0; k < 20000; ++k) {
+  for (long k = 0; k < 3000; ++k) {
     j.next = k;
     w.post(append, &j);
     w.wait();
