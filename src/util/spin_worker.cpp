@@ -48,7 +48,7 @@ SpinWorker::~SpinWorker() {
   fn_ = nullptr;  // the job that stops the loop (a change of posted_: no wake-up is lost)
   posted_.fetch_add(1, std::memory_order_seq_cst);
   posted_.notify_one();
-  thread_.join();
+  thread_.join();  // the worker claims it: nobody else will
 }
 
 void SpinWorker::post(void (*fn)(void*), void* arg) {
@@ -60,6 +60,12 @@ void SpinWorker::post(void (*fn)(void*), void* arg) {
 
 void SpinWorker::wait() {
   const uint32_t want = posted_.load(std::memory_order_relaxed);
+  uint32_t unclaimed = want - 1;
+  if (claimed_.compare_exchange_strong(unclaimed, want, std::memory_order_acq_rel)) {
+    done_.store(want, std::memory_order_relaxed);  // not started yet (worker preempted): run it here
+    if (fn_) fn_(arg_);
+    return;
+  }
   auto ready = [&] { return done_.load(std::memory_order_acquire) == want; };
   spin_until(ready, kSpin, Clock::duration::max());  // the job is short: never sleeps
   if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
@@ -74,7 +80,8 @@ void SpinWorker::loop() {
       while (posted_.load(std::memory_order_seq_cst) == seen) posted_.wait(seen, std::memory_order_seq_cst);
       sleeping_.store(false, std::memory_order_relaxed);
     }
-    ++seen;
+    uint32_t unclaimed = seen++;
+    if (!claimed_.compare_exchange_strong(unclaimed, seen, std::memory_order_acq_rel)) continue;  // the caller took it
     if (!fn_) return;
     try {
       fn_(arg_);

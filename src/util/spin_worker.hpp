@@ -2,6 +2,9 @@
 // jobs follow each other closely there is no system call, lock or allocation per job (both
 // sides spin with a CPU pause). An idle worker spins ~100 µs, then yields until ~1 ms, then
 // sleeps on a futex (std::atomic::wait); only the post after such a sleep makes a system call.
+// A job the worker has not started by the time the caller waits for it (the worker was
+// preempted on a busy machine, or is still waking) is taken back and run by the caller, so a
+// second thread costs little where there is no second core.
 #pragma once
 #include <atomic>
 #include <cstdint>
@@ -20,13 +23,15 @@ class SpinWorker {
   // Runs fn(arg) (fn not null) on the worker. The previous job must have been waited for.
   void post(void (*fn)(void*), void* arg);
   // Returns once the posted job has finished (its writes are then visible to the caller);
-  // rethrows what it threw. Spins, then yields if the worker is slow (preempted).
+  // rethrows what it threw. Runs it here if the worker has not started it, else spins (then
+  // yields, if the worker was preempted mid-job) until it is done.
   void wait();
 
  private:
   void loop();
   // The job counters on their own cache lines: each is written by one side only.
   alignas(64) std::atomic<uint32_t> posted_{0};
+  alignas(64) std::atomic<uint32_t> claimed_{0};  // jobs started (by either side)
   alignas(64) std::atomic<uint32_t> done_{0};
   alignas(64) std::atomic<bool> sleeping_{false};
   void (*fn_)(void*) = nullptr;  // nullptr: stop

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <set>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -30,21 +31,22 @@ void throw_runtime(void*) { throw std::runtime_error("encoder failed"); }
 
 }  // namespace
 
-TEST(SpinWorker, JobsRunInOrderOnOneOtherThreadAndTheirWritesAreVisible) {
+// (A job the worker has not started when wait() is called runs on the caller instead.)
+TEST(SpinWorker, JobsRunOnceInOrderOnOnePersistentWorkerOrTheCaller) {
   SpinWorker w;
   Job j;
   j.data.reserve(3000);
-  std::thread::id first;
+  std::set<std::thread::id> workers;
   for (long k = 0; k < 3000; ++k) {
     j.next = k;
     w.post(append, &j);
+    if (k % 2) std::this_thread::sleep_for(std::chrono::microseconds(50));  // let the worker start it
     w.wait();
     ASSERT_EQ(j.data.size(), size_t(k + 1));
     ASSERT_EQ(j.data.back(), k);
-    if (k == 0) first = j.ran_on;
-    ASSERT_EQ(j.ran_on, first);  // one persistent thread
+    if (j.ran_on != std::this_thread::get_id()) workers.insert(j.ran_on);
   }
-  EXPECT_NE(first, std::this_thread::get_id());
+  EXPECT_EQ(workers.size(), 1u);  // one thread, created once
 }
 
 TEST(SpinWorker, AnExceptionReachesTheCallerAndTheWorkerGoesOn) {
