@@ -132,6 +132,7 @@ double matvec_floor_us(const Generator& gen, Precision p, int threads, int frame
 
 struct FrameTimes {
   double median, p99, thread_cpu, process_cpu;  // µs per frame (CPU: medians)
+  double worker_share;  // 2 threads: fraction of encoder steps the worker ran (else 0)
 };
 
 // One stream stepped frame by frame through its own path (Stream::Decode's: on 1 or 2
@@ -159,7 +160,9 @@ FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, i
     while (s.GetFrames(1, frame.data())) {
     }
   }
-  return {pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), pct(pcpu, 0.5)};
+  const double back = solo.enc_thread ? double(solo.enc_thread->worker.taken_back()) : 0;
+  const double share = solo.enc_thread ? 1.0 - back / double(us.size() + 20) : 0;
+  return {pct(us, 0.5), pct(us, 0.99), pct(cpu, 0.5), pct(pcpu, 0.5), share};
 }
 
 void per_frame(const Options& o, const Generator& gen, const Audio& a) {
@@ -176,8 +179,9 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
     for (const FrameTimes& t : {t1, t2})
       std::printf("{\"bench\": \"stream\", \"quant\": \"%s\", \"threads\": %d, \"us_per_frame_median\": %.2f, "
                   "\"us_per_frame_p99\": %.2f, \"cpu_us_per_frame_median\": %.2f, \"process_cpu_us_per_frame_median\": %.2f, "
-                  "\"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
-                  o.quant.c_str(), threads++, t.median, t.p99, t.thread_cpu, t.process_cpu, mfcc_us, gen.WeightBytes());
+                  "\"worker_share\": %.3f, \"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
+                  o.quant.c_str(), threads++, t.median, t.p99, t.thread_cpu, t.process_cpu, t.worker_share, mfcc_us,
+                  gen.WeightBytes());
   } else {
     std::printf("blas_floor: %.1f us/frame (plain OpenBLAS fp32 products over the same weights)\n", floor);
     std::printf("matvec_floor (%s): %.1f us on 1 thread, %.1f on 2 (one matrix-vector product over the same weight bytes)\n",
@@ -185,8 +189,9 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
     int threads = 1;
     for (const FrameTimes& t : {t1, t2})
       std::printf("stream (%s, %d thread%s): %.1f us/frame median, %.1f p99 (network + smoothing + Euler, one stream); "
-                  "CPU time per frame %.1f us this thread, %.1f us the process\n",
-                  o.quant.c_str(), threads, threads > 1 ? "s" : "", t.median, t.p99, t.thread_cpu, t.process_cpu), ++threads;
+                  "CPU time per frame %.1f us this thread, %.1f us the process; worker ran %.0f%% of encoder steps\n",
+                  o.quant.c_str(), threads, threads > 1 ? "s" : "", t.median, t.p99, t.thread_cpu, t.process_cpu,
+                  100 * t.worker_share), ++threads;
     std::printf("MFCC %.1f us/frame; weights %.2f MB\n", mfcc_us, gen.WeightBytes() / 1e6);
   }
   std::fflush(stdout);

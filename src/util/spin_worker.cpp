@@ -63,6 +63,7 @@ void SpinWorker::wait() {
   uint32_t unclaimed = want - 1;
   if (claimed_.compare_exchange_strong(unclaimed, want, std::memory_order_acq_rel)) {
     done_.store(want, std::memory_order_relaxed);  // not started yet (worker preempted): run it here
+    ++taken_back_;
     if (fn_) fn_(arg_);
     return;
   }

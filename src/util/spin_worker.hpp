@@ -26,6 +26,8 @@ class SpinWorker {
   // rethrows what it threw. Runs it here if the worker has not started it, else spins (then
   // yields, if the worker was preempted mid-job) until it is done.
   void wait();
+  // Jobs the caller ran itself (the worker had not started them), since construction.
+  uint64_t taken_back() const { return taken_back_; }
 
  private:
   void loop();
@@ -37,6 +39,7 @@ class SpinWorker {
   void (*fn_)(void*) = nullptr;  // nullptr: stop
   void* arg_ = nullptr;
   std::exception_ptr error_;
+  uint64_t taken_back_ = 0;  // the caller's own
   std::thread thread_;  // last: started once everything above exists
 };
 
