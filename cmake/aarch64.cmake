@@ -14,3 +14,22 @@ set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgco
 # from the multiarch packages.
 find_program(TG_QEMU_AARCH64 qemu-aarch64 REQUIRED)
 set(CMAKE_CROSSCOMPILING_EMULATOR ${TG_QEMU_AARCH64} -L /usr/aarch64-linux-gnu)
+# Debian's liblo-dev cannot be installed for two architectures at once (installing the arm64
+# one removes the amd64 one), so a cross build uses the arm64 run-time library (liblo7:arm64)
+# with the host's headers (liblo-dev, endian-neutral), through a .pc file made in the build
+# tree (once: this file is read again by each try_compile, in a scratch directory).
+set(TG_ARM64_LO /usr/lib/aarch64-linux-gnu/liblo.so.7)
+get_property(tg_in_try_compile GLOBAL PROPERTY IN_TRY_COMPILE)
+if(NOT tg_in_try_compile AND NOT EXISTS /usr/lib/aarch64-linux-gnu/pkgconfig/liblo.pc
+   AND EXISTS ${TG_ARM64_LO} AND EXISTS /usr/include/lo/lo.h)
+  set(tg_lo_dir ${CMAKE_BINARY_DIR}/aarch64-liblo)
+  file(MAKE_DIRECTORY ${tg_lo_dir}/pkgconfig)
+  file(CREATE_LINK ${TG_ARM64_LO} ${tg_lo_dir}/liblo.so SYMBOLIC)
+  file(WRITE ${tg_lo_dir}/pkgconfig/liblo.pc
+       "Name: liblo\nDescription: liblo7:arm64 with the host's headers\nVersion: 0.31\n"
+       "Libs: -L${tg_lo_dir} -llo -lpthread\nCflags: -I/usr/include\n")
+  set(ENV{TG_ARM64_LO_PKGCONFIG} ${tg_lo_dir}/pkgconfig)
+endif()
+if(DEFINED ENV{TG_ARM64_LO_PKGCONFIG})
+  set(ENV{PKG_CONFIG_LIBDIR} $ENV{PKG_CONFIG_LIBDIR}:$ENV{TG_ARM64_LO_PKGCONFIG})
+endif()

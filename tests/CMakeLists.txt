@@ -18,6 +18,18 @@ set(TG_TEST_LINK_fgd tg_fgd tg_data)        # synthetic takes as training data
 set(TG_TEST_LINK_retarget tg_retarget tg_infer PkgConfig::LO)  # generated motion; a VMC receiver
 set(TG_TEST_LINK_server tg_server Boost::headers)  # Beast test clients against the real binary
 
+# Cross builds: the tests start the CLI through the emulator as well (a shell wrapper, so no
+# binfmt_misc registration is needed on the build machine).
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " tg_emulator)
+  set(TG_CLI_RUN ${PROJECT_BINARY_DIR}/transgesture-emulated)
+  file(GENERATE OUTPUT ${TG_CLI_RUN}
+       CONTENT "#!/bin/sh\nexec ${tg_emulator} '$<TARGET_FILE:transgesture_cli>' \"$@\"\n"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+else()
+  set(TG_CLI_RUN $<TARGET_FILE:transgesture_cli>)
+endif()
+
 foreach(module util audio motion model nn train data eval render infer fgd cli retarget server)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/test_*.cpp)
   foreach(src ${sources})
@@ -28,7 +40,7 @@ foreach(module util audio motion model nn train data eval render infer fgd cli r
     target_compile_definitions(${name} PRIVATE
       TG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
       TG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      TG_CLI_PATH="$<TARGET_FILE:transgesture_cli>")
+      TG_CLI_PATH="${TG_CLI_RUN}")
     add_dependencies(${name} transgesture_cli)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${module})
   endforeach()
@@ -39,6 +51,8 @@ endforeach()
 find_program(TG_BASH bash REQUIRED)
 add_executable(tg_make_model install/make_model.cpp)  # an untrained model file for the test
 target_link_libraries(tg_make_model PRIVATE tg_model)
+add_executable(tg_npy_diff tools/npy_diff.cpp)  # largest difference of two arrays (test-arm64)
+target_link_libraries(tg_npy_diff PRIVATE tg_util)
 set(TG_INSTALL_WAV ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/mfcc/speech_16k.wav)  # real speech
 add_test(NAME install
   COMMAND ${TG_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR}

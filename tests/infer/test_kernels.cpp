@@ -8,15 +8,16 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <random>
 
 #include "infer/impl.hpp"
+#include "support/random.hpp"
 #include "support/simd_targets.hpp"
 #include "train/network.hpp"
 #include "transgesture/transgesture.hpp"
 
 using namespace transgesture;
 using detail::PackedLinear;
+using transgesture::test::rnd;
 
 namespace {
 
@@ -39,14 +40,6 @@ double stored(const PackedLinear& L, int r, int k) {
     case Precision::int8: return double(L.w8[i]) * L.scale[r];
   }
   return 0;
-}
-
-std::vector<float> rnd(size_t n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-1, 1);
-  std::vector<float> v(n);
-  for (auto& x : v) x = u(rng);
-  return v;
 }
 
 // One layer on `batch` inputs of width `in`, each row followed by NaNs (a kernel that read

@@ -9,20 +9,14 @@
 #include <vector>
 
 #include "nn/packed.hpp"
+#include "support/random.hpp"
 #include "support/simd_targets.hpp"
 
 using transgesture::nn::PackedMatrix;
 using transgesture::nn::packed_gemm;
+using transgesture::test::rnd;
 
 namespace {
-
-std::vector<float> rnd(size_t n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-1, 1);
-  std::vector<float> v(n);
-  for (auto& x : v) x = u(rng);
-  return v;
-}
 
 // y[m, out] = x[m, in] W^T + b (W [out, in]) in double.
 std::vector<double> ref_forward(int m, int in, int out, const std::vector<float>& x,
