@@ -11,9 +11,10 @@ set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
 set(CMAKE_IGNORE_PATH /usr/lib/x86_64-linux-gnu /usr/lib/x86_64-linux-gnu/cmake)
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
 # Test executables (and gtest_discover_tests) run through qemu; arm64 libc and ld.so come
-# from the multiarch packages.
+# from the multiarch packages. OpenBLAS's thread pool never finishes starting under
+# qemu-user 7.2 (even an empty program linked with it spins), so it gets one thread.
 find_program(TG_QEMU_AARCH64 qemu-aarch64 REQUIRED)
-set(CMAKE_CROSSCOMPILING_EMULATOR ${TG_QEMU_AARCH64} -L /usr/aarch64-linux-gnu)
+set(CMAKE_CROSSCOMPILING_EMULATOR /usr/bin/env OPENBLAS_NUM_THREADS=1 ${TG_QEMU_AARCH64} -L /usr/aarch64-linux-gnu)
 # Debian's liblo-dev cannot be installed for two architectures at once (installing the arm64
 # one removes the amd64 one), so a cross build uses the arm64 run-time library (liblo7:arm64)
 # with the host's headers (liblo-dev, endian-neutral), through a .pc file made in the build
