@@ -153,6 +153,7 @@ HWY_INLINE void dot4x3(const float* w, size_t stride, const float* x, size_t ldx
 // tree of Highway's SumOfLanes on x86 -- but with the streams across the vector, so each
 // weight is one broadcast for a whole vector of streams and every FMA is full width. The
 // inputs are transposed once per product, a vector of streams at a time (zeros past `in`).
+#undef TG_STREAMS_IN_LANES  // this file is compiled once per target: decide afresh each time
 #if HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_SSE4
 #define TG_STREAMS_IN_LANES 1
 constexpr int kSoloLanes = int(hn::MaxLanes(DW<float>()));  // dot8's lanes: 8, or 4 on SSE4
