@@ -3,7 +3,7 @@
 // opens the Viewer (&play=1 plays at once); ?mode=file|viewer|live picks a tab. Files named by
 // URL come only from this page's own server. window.tgStatus tells tests what the page did.
 import { parseBvh } from './bvh.js';
-import { View } from './scene.js';
+import { View, rendererName } from './scene.js';
 import { LiveSession } from './live.js';
 
 const $ = (id) => document.getElementById(id);
@@ -52,6 +52,8 @@ function ownUrl(u) {
 }
 
 const view = new View($('stage'), $('tooltip'));
+status.antialias = view.renderer.getContextAttributes().antialias;
+status.renderer = rendererName();
 
 // ---- playback of BVHs (File and Viewer), optionally in sync with audio ----
 const player = { figures: [], audio: null, playing: false, startedAt: 0, at: 0, duration: 0 };

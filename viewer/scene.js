@@ -95,11 +95,31 @@ export class Figure {
   }
 }
 
+// The GL renderer's name, where the browser tells it (Chromium does; others may mask it).
+let glName = null;
+export function rendererName() {
+  if (glName !== null) return glName;
+  const gl = document.createElement('canvas').getContext('webgl2') || document.createElement('canvas').getContext('webgl');
+  if (!gl) return (glName = '');
+  const ext = gl.getExtension('WEBGL_debug_renderer_info');
+  glName = String(gl.getParameter(ext ? ext.UNMASKED_RENDERER_WEBGL : gl.RENDERER) || '');
+  gl.getExtension('WEBGL_lose_context')?.loseContext();
+  return glName;
+}
+
+// Antialiasing doubles a software renderer's draw time, and in Live mode every draw delays the
+// pose shown, so it is off there unless asked for: `aa=1` forces it on, `aa=0` off.
+export function wantAntialias(search = location.search) {
+  const aa = new URLSearchParams(search).get('aa');
+  if (aa === '0' || aa === '1') return aa === '1';
+  return !/swiftshader|llvmpipe|softpipe|software/i.test(rendererName());
+}
+
 export class View {
   constructor(container, tooltip) {
     this.container = container;
     this.tooltip = tooltip;
-    this.renderer = new THREE.WebGLRenderer({ antialias: !/[?&]aa=0/.test(location.search), preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ antialias: wantAntialias(), preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     container.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();

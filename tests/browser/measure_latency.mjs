@@ -26,7 +26,7 @@ try {
       const s = await waitStatus(page, (x) => x.state === 'done', 20_000, 'done');
       const v = s.latencies.slice(SKIP).sort((a, b) => a - b);
       rows.push({ k, algo: s.algorithmicMs, median: q(v, 0.5), p95: q(v, 0.95), arrival: s.arrivalMs, refresh: s.refreshMs,
-        frames: s.framesReceived, problems: problems.length });
+        frames: s.framesReceived, aa: s.antialias, problems: problems.length });
     } finally {
       await browser.close();
     }
@@ -35,7 +35,7 @@ try {
   await server.stop();
   fs.rmSync(dir, { recursive: true, force: true });
 }
-console.log('| look-ahead (frames) | algorithmic (ms) | audio in → pose shown, median (ms) | p95 (ms) | median − algorithmic (ms) | audio in → frame arrived, median (ms) | screen refresh (ms) | frames |');
-console.log('|---|---|---|---|---|---|---|---|');
+console.log('| look-ahead (frames) | algorithmic (ms) | audio in → pose shown, median (ms) | p95 (ms) | median − algorithmic (ms) | audio in → frame arrived, median (ms) | screen refresh (ms) | antialias | frames |');
+console.log('|---|---|---|---|---|---|---|---|---|');
 for (const r of rows)
-  console.log(`| ${r.k} | ${r.algo.toFixed(1)} | ${r.median.toFixed(1)} | ${r.p95.toFixed(1)} | ${(r.median - r.algo).toFixed(1)} | ${r.arrival.toFixed(1)} | ${r.refresh.toFixed(1)} | ${r.frames}${r.problems ? ` (${r.problems} console errors)` : ''} |`);
+  console.log(`| ${r.k} | ${r.algo.toFixed(1)} | ${r.median.toFixed(1)} | ${r.p95.toFixed(1)} | ${(r.median - r.algo).toFixed(1)} | ${r.arrival.toFixed(1)} | ${r.refresh.toFixed(1)} | ${r.aa ? 'on' : 'off'} | ${r.frames}${r.problems ? ` (${r.problems} console errors)` : ''} |`);

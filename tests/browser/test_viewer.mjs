@@ -70,6 +70,15 @@ test('viewer: two BVHs side by side with a WAV; play, pause, scrub; bad input', 
     const byUrl = await waitStatus(page, (s) => s.figures === 1 && s.state === 'ready', 10_000, 'the skeleton by URL');
     assert.equal(byUrl.mode, 'viewer');
     assert.deepEqual(problems, [], 'console errors');
+    // Antialiasing: off by default on a software renderer (the draw delays Live's pose), else on;
+    // aa=1 / aa=0 force it.
+    assert.ok(byUrl.renderer.length > 0, 'the page knows its GL renderer');
+    assert.equal(byUrl.antialias, !/swiftshader|llvmpipe|softpipe|software/i.test(byUrl.renderer), byUrl.renderer);
+    for (const aa of ['0', '1']) {
+      await page.goto(`${server.url}/?bvh=/v1/skeleton.bvh&aa=${aa}`, { waitUntil: 'load', timeout: 30_000 });
+      const forced = await waitStatus(page, (s) => s.figures === 1 && s.state === 'ready', 10_000, `aa=${aa}`);
+      assert.equal(forced.antialias, aa === '1');
+    }
 
     // Refused and broken input: one clear error each, shown on the page.
     await page.goto(`${server.url}/?bvh=http://example.invalid/x.bvh`, { waitUntil: 'load', timeout: 30_000 });
