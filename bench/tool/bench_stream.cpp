@@ -18,6 +18,7 @@
 #include "motion/skeleton.hpp"
 #include "nn/nn.hpp"
 #include "registry.hpp"
+#include "transgesture/error.hpp"
 #include "transgesture/transgesture.hpp"
 #include "util/cpu.hpp"
 #include "util/parallel.hpp"
@@ -212,6 +213,9 @@ void generate_60s(const Options& o, const Generator& gen, const Audio& a) {
   const Generated g = generate(gen, a);
   const double batched = secs(t1);
   t1 = Clock::now();
+  const Generated g2 = generate(gen, a, "bench", StreamOptions{-1, 2});  // products shared by rows
+  const double two = secs(t1);
+  t1 = Clock::now();
   Stream st = gen.CreateStream();
   st.AcceptWaveform(16000, a.samples.data(), a.samples.size());
   st.InputFinished();
@@ -219,13 +223,14 @@ void generate_60s(const Options& o, const Generator& gen, const Audio& a) {
   const double stepped = secs(t1);
   if (o.json)
     std::printf("{\"bench\": \"generate_60s\", \"quant\": \"%s\", \"seconds\": %.4f, \"frames\": %d, "
-                "\"in_memory_seconds\": %.4f, \"stepped_seconds\": %.4f}\n",
-                o.quant.c_str(), s, frames, batched, stepped);
+                "\"in_memory_seconds\": %.4f, \"two_threads_seconds\": %.4f, \"stepped_seconds\": %.4f}\n",
+                o.quant.c_str(), s, frames, batched, two, stepped);
   else
     std::printf("generate_60s (%s): %.3f s for %d frames (read WAV, MFCC, network, smoothing, write BVH); real-time factor %.4f\n"
-                "  in memory: %.3f s batched encoder, %.3f s stepped frame by frame (%.2fx)\n",
-                o.quant.c_str(), s, frames, s / 60.0, batched, stepped, stepped / batched);
-  (void)g;
+                "  in memory: %.3f s batched encoder (%.3f s on two threads), %.3f s stepped frame by frame "
+                "(%.2fx, %.2fx)\n",
+                o.quant.c_str(), s, frames, s / 60.0, batched, two, stepped, stepped / batched, stepped / two);
+  if (g.raw != g2.raw) fail("generate_60s", "two threads gave other frames than one");
   std::fflush(stdout);
 }
 

@@ -92,7 +92,8 @@ struct StreamOptions {
   // runs the audio encoder while the caller runs the prediction network (they meet for the
   // joint network): the same frames, bitwise, in less time per frame on an otherwise idle
   // core, for the cost of that core (the worker spins ~1 ms after each frame before it sleeps).
-  // Generator::Step (many streams, batched) and generate() ignore it.
+  // generate() with 2 shares every product by rows with a worker (each core reads half the
+  // weights): the same frames, bitwise. Generator::Step (many streams, batched) ignores it.
   int threads = 1;
   void Validate(const Generator& gen) const;  // throws Error naming the bad value
 };

@@ -3,6 +3,7 @@
 //  [--to T.bvh [--map M]]`;
 // `--audio DIR --out DIR` does every WAV of a folder in parallel, with progress.
 // The BVH is at the training capture's frame rate unless --fps says otherwise.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -70,7 +71,10 @@ transgesture::cli::Register reg([](CLI::App& app) {
                 "Smoothing look-ahead in frames, 0 (causal) to (window-1)/2 (the default, centred); what "
                 "`stream --lookahead` and the server's lookahead=K give")
       ->check(CLI::Range(0, 50000));
-  c->add_option("--threads,-j", opt->threads, "Folder mode workers (0 = all cores)")->check(CLI::Range(0, 256));
+  c->add_option("--threads,-j", opt->threads,
+                 "Folder mode: files at once (0 = all cores); one file: 2 shares each product over two cores "
+                 "(0 = 2 when the machine has two)")
+      ->check(CLI::Range(0, 256));
   c->callback([opt] {
     using namespace transgesture;
     namespace fs = std::filesystem;
@@ -83,13 +87,15 @@ transgesture::cli::Register reg([](CLI::App& app) {
     const double fps = parse_fps(opt->fps, gen.FrameRate());
     if (!opt->to.empty() && fs::is_directory(opt->audio))
       throw CLI::ValidationError("--to", "works with one audio file, not a folder");
-    const StreamOptions so{opt->lookahead};
+    StreamOptions so{opt->lookahead};
     if (fs::is_directory(opt->audio)) {
       std::string first;
       const int failed = generate_folder(gen, opt->audio, opt->out, !opt->raw_out.empty(), opt->threads, &first, fps, so);
       if (failed) fail(opt->audio, std::to_string(failed) + " file(s) failed; first: " + first);
       return;
     }
+    const unsigned cores = std::thread::hardware_concurrency();
+    so.threads = opt->threads == 0 ? (cores >= 2 ? 2 : 1) : std::min(opt->threads, 2);
     const int frames = opt->to.empty() ? generate_file(gen, opt->audio, opt->out, opt->raw_out, fps, so)
                                        : generate_retargeted(gen, *opt, fps, so);
     std::printf("%s: %d frames at %g fps -> %s\n", opt->audio.c_str(), frames,

@@ -1,6 +1,7 @@
 // Offline generation = a Stream fed the whole clip and run to the end (one code path), except
-// that the audio encoder runs over each second of frames at once (matrix products, not one
+// that the audio encoder runs over up to 256 frames at once (matrix products, not one
 // matrix-vector product per frame); only the prediction and joint networks step per frame.
+// With two threads, every product is shared by rows (RowSplit): the same frames, bitwise.
 #include "transgesture/transgesture.hpp"
 
 #include <algorithm>
@@ -34,7 +35,7 @@ void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& e
       float* xt = x.data() + size_t(t) * xs;
       for (int c = 0; c < g.in; ++c) xt[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
     }
-    encode_frames(g.packed, eb, T, x.data(), e.data());
+    encode_frames(g.packed, eb, T, x.data(), e.data(), b.rows);
     for (int t = 0; t < T; ++t) {
       b.e_enc_given = e.data() + size_t(t) * H;
       step(g, {&self, 1}, b);
@@ -71,11 +72,14 @@ Generated generate(const Generator& gen, const Audio& audio, const std::string& 
   if (audio.samples.empty()) fail(name, "audio has no samples");
   options.Validate(gen);
   StreamOptions one = options;
-  one.threads = 1;  // the encoder runs batched here; the stream's own step is not used
+  one.threads = 1;  // the stream's own step (and its encoder thread) is not used here
   Stream s = gen.CreateStream(one);
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
-  detail::EncoderBuffers eb(impl.packed, 256);
+  constexpr int kFrames = 256;  // the encoder's batch
+  detail::EncoderBuffers eb(impl.packed, kFrames);
   detail::BatchBuffers b(impl.packed, 1);
+  std::unique_ptr<detail::RowSplit> rows;
+  if (options.threads == 2) b.rows = (rows = std::make_unique<detail::RowSplit>(impl.packed, kFrames)).get();
   Generated g;
   g.motion.skeleton = gen.GetSkeleton();
   g.motion.frame_time = 1.0 / gen.FrameRate();

@@ -34,6 +34,10 @@ struct PackedLinear {
   // x [B, stride] (row stride ldx), y [B, out] (row stride ldy); scratch of at least
   // scratch_floats(stride, B) floats (decoded rows, or the batch's inputs transposed).
   void apply(int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const;
+  // Rows [r0, r1) of y only (r0 a multiple of kRowAlign): each row's arithmetic is the same
+  // as in apply(), so two threads that share a product by rows get its result bitwise.
+  void apply_rows(int r0, int r1, int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const;
+  static constexpr int kRowAlign = 16;
   static size_t scratch_floats(int stride, int batch) { return size_t(stride) * size_t(batch < 4 ? 4 : batch); }
   size_t bytes() const;
 };
@@ -77,6 +81,25 @@ struct EncoderThread {
   SpinWorker worker;          // last: joined before the rest goes
 };
 
+// Two threads share each product of a step by rows: a persistent worker takes rows
+// [split, out), the caller [0, split), with one hand-off per product and no system call.
+// Rows are computed as in one thread, so results are bitwise the same (offline generate()
+// with StreamOptions::threads = 2: each core then streams half of every layer's weights).
+class RowSplit {
+ public:
+  RowSplit(const PackedModel& m, int cap);  // products of up to `cap` rows of input
+  void apply(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch);
+
+ private:
+  static void run(void* self);
+  const PackedLinear* L_ = nullptr;
+  int split_ = 0, batch_ = 0, ldx_ = 0, ldy_ = 0;
+  const float* x_ = nullptr;
+  float* y_ = nullptr;
+  std::vector<float> scratch_;  // the worker's: scratch_floats(widest stride, cap)
+  SpinWorker worker_;           // last: joined before the rest goes
+};
+
 // Scratch of one batched step on up to `cap` streams.
 struct BatchBuffers {
   BatchBuffers(const PackedModel& m, int cap, int threads = 1);  // threads: 1 or 2
@@ -91,6 +114,7 @@ struct BatchBuffers {
   // Offline: the encoder outputs [B, H] computed beforehand (encode_frames); then the step
   // runs only the prediction and joint networks (x_enc and h_enc are left as they are).
   const float* e_enc_given = nullptr;
+  RowSplit* rows = nullptr;  // when set, every product of the step is shared with its worker
 };
 
 // One batched step: reads x_enc/x_pre and h_enc/h_pre, writes them and out [B, D]. With an
@@ -106,8 +130,9 @@ struct EncoderBuffers {
   std::vector<float> p0, p1, gi, gh, scratch;  // [cap, H] twice, [cap, 3H], [3H], 4 rows
   std::vector<std::vector<float>> h;           // [layers][H]
 };
-// x [T, enc.in_stride] standardised features -> e [T, H], T <= cap.
-void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float* x, float* e);
+// x [T, enc.in_stride] standardised features -> e [T, H], T <= cap; rows: see RowSplit.
+void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float* x, float* e,
+                   RowSplit* rows = nullptr);
 
 struct GeneratorImpl {
   ModelBundle bundle;

@@ -196,8 +196,8 @@ HWY_INLINE void row_x_streams(const float* w, const float* xt, size_t gstride, i
 
 // The first (batch / V) * V streams of the batch; returns how many it did (the rest go the
 // usual way).
-HWY_INLINE int apply_streams_in_lanes(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy,
-                                      float* scratch) {
+HWY_INLINE int apply_streams_in_lanes(const PackedLinear& L, int r0, int r1, int batch, const float* x, int ldx,
+                                      float* y, int ldy, float* scratch) {
   const hn::ScalableTag<float> d;
   const int V = int(hn::Lanes(d)), done = batch / V * V;
   if (done == 0) return 0;
@@ -220,13 +220,13 @@ HWY_INLINE int apply_streams_in_lanes(const PackedLinear& L, int batch, const fl
   const float* w = L.w32.data();
   auto groups = [&](auto s_tag, int g) {
     constexpr int G = decltype(s_tag)::value;
-    for (int r0 = 0; r0 < L.out; r0 += kRows) {
-      const int rows = std::min(kRows, L.out - r0);
+    for (int rb = r0; rb < r1; rb += kRows) {
+      const int rows = std::min(kRows, r1 - rb);
       for (int r = 0; r < rows; ++r)
-        row_x_streams<G>(w + size_t(r0 + r) * L.stride, xt + size_t(g / V) * gstride, gstride, kend, tile[r]);
+        row_x_streams<G>(w + size_t(rb + r) * L.stride, xt + size_t(g / V) * gstride, gstride, kend, tile[r]);
       for (int i = 0; i < G * V; ++i) {
-        float* yr = y + size_t(g + i) * ldy + r0;
-        for (int r = 0; r < rows; ++r) yr[r] = tile[r][i] + L.bias[r0 + r];
+        float* yr = y + size_t(g + i) * ldy + rb;
+        for (int r = 0; r < rows; ++r) yr[r] = tile[r][i] + L.bias[rb + r];
       }
     }
   };
@@ -245,29 +245,29 @@ HWY_INLINE void decode_rows(const W* w, size_t n, float* out) {
 }
 
 template <class W>
-HWY_INLINE void apply_typed(const PackedLinear& L, const W* w, int batch, const float* x, int ldx, float* y,
-                            int ldy, float* scratch) {
+HWY_INLINE void apply_typed(const PackedLinear& L, const W* w, int r0, int r1, int batch, const float* x, int ldx,
+                            float* y, int ldy, float* scratch) {
   const int n = L.stride, in = L.in;
   const bool scaled = L.precision == Precision::int8 || L.precision == Precision::int16;
   auto finish = [&](int r, float acc) { return (scaled ? acc * L.scale[r] : acc) + L.bias[r]; };
-  int r = 0;
+  int r = r0;
   if (batch == 1) {  // eight independent FMA chains hide the FMA latency
     float acc[8];
-    for (; r + 8 <= L.out; r += 8) {
+    for (; r + 8 <= r1; r += 8) {
       dot8(w + size_t(r) * n, n, x, in, acc);
       for (int i = 0; i < 8; ++i) y[r + i] = finish(r + i, acc[i]);
     }
-    for (; r < L.out; ++r) y[r] = finish(r, dot1(w + size_t(r) * n, x, in));
+    for (; r < r1; ++r) y[r] = finish(r, dot1(w + size_t(r) * n, x, in));
     return;
   }
 #ifdef TG_STREAMS_IN_LANES
   if constexpr (std::is_same_v<W, float>) {
-    const int done = apply_streams_in_lanes(L, batch, x, ldx, y, ldy, scratch);
+    const int done = apply_streams_in_lanes(L, r0, r1, batch, x, ldx, y, ldy, scratch);
     x += size_t(done) * ldx, y += size_t(done) * ldy, batch -= done;
     if (batch == 0) return;
   }
 #endif
-  for (; r + 4 <= L.out; r += 4) {
+  for (; r + 4 <= r1; r += 4) {
     const W* wr = w + size_t(r) * n;
     const float* wf;
     if constexpr (std::is_same_v<W, float>) {
@@ -288,17 +288,18 @@ HWY_INLINE void apply_typed(const PackedLinear& L, const W* w, int batch, const 
       for (int i = 0; i < 4; ++i) y[size_t(b) * ldy + r + i] = finish(r + i, accs[0][i]);
     }
   }
-  for (; r < L.out; ++r)
+  for (; r < r1; ++r)
     for (int b = 0; b < batch; ++b)
       y[size_t(b) * ldy + r] = finish(r, dot1(w + size_t(r) * n, x + size_t(b) * ldx, in));
 }
 
-void apply_packed(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch) {
+void apply_packed(const PackedLinear& L, int r0, int r1, int batch, const float* x, int ldx, float* y, int ldy,
+                  float* scratch) {
   switch (L.precision) {
-    case Precision::fp32: return apply_typed(L, L.w32.data(), batch, x, ldx, y, ldy, scratch);
-    case Precision::fp16: return apply_typed(L, L.w16.data(), batch, x, ldx, y, ldy, scratch);
-    case Precision::int16: return apply_typed(L, L.wi16.data(), batch, x, ldx, y, ldy, scratch);
-    case Precision::int8: return apply_typed(L, L.w8.data(), batch, x, ldx, y, ldy, scratch);
+    case Precision::fp32: return apply_typed(L, L.w32.data(), r0, r1, batch, x, ldx, y, ldy, scratch);
+    case Precision::fp16: return apply_typed(L, L.w16.data(), r0, r1, batch, x, ldx, y, ldy, scratch);
+    case Precision::int16: return apply_typed(L, L.wi16.data(), r0, r1, batch, x, ldx, y, ldy, scratch);
+    case Precision::int8: return apply_typed(L, L.w8.data(), r0, r1, batch, x, ldx, y, ldy, scratch);
   }
 }
 
@@ -310,6 +311,8 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 #include <cstdlib>
 #include <cstring>
+
+#include "transgesture/error.hpp"
 
 namespace transgesture {
 namespace detail {
@@ -333,7 +336,13 @@ HWY_EXPORT(apply_packed);
 HWY_EXPORT(target_name);
 
 void PackedLinear::apply(int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const {
-  HWY_DYNAMIC_DISPATCH(apply_packed)(*this, batch, x, ldx, y, ldy, scratch);
+  HWY_DYNAMIC_DISPATCH(apply_packed)(*this, 0, out, batch, x, ldx, y, ldy, scratch);
+}
+
+void PackedLinear::apply_rows(int r0, int r1, int batch, const float* x, int ldx, float* y, int ldy,
+                              float* scratch) const {
+  if (r0 < 0 || r1 > out || r0 > r1 || r0 % kRowAlign != 0) fail("PackedLinear::apply_rows", "bad row range");
+  HWY_DYNAMIC_DISPATCH(apply_packed)(*this, r0, r1, batch, x, ldx, y, ldy, scratch);
 }
 
 const char* dispatched_target() { return HWY_DYNAMIC_DISPATCH(target_name)(); }

@@ -46,21 +46,27 @@ void gru_cell(int batch, int h, float* gi, const float* gh, float* hs) {
   }
 }
 
+// y = L x on this thread, or shared by rows with the RowSplit's worker.
+void product(RowSplit* rows, const PackedLinear& L, int B, const float* x, int ldx, float* y, int ldy, float* sc) {
+  if (rows) rows->apply(L, B, x, ldx, y, ldy, sc);
+  else L.apply(B, x, ldx, y, ldy, sc);
+}
+
 void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vector<std::vector<float>>& hs,
-              float* e) {
+              float* e, RowSplit* rows = nullptr) {
   const int H = n.h;
   float* sc = b.scratch.data();
-  n.fc_in.apply(B, x, n.in_stride, b.a.data(), H, sc);
+  product(rows, n.fc_in, B, x, n.in_stride, b.a.data(), H, sc);
   layernorm(B, H, b.a.data(), n.ln_in_g.data(), n.ln_in_b.data(), b.u.data());
   const float* in = b.u.data();
   for (int l = 0; l < n.layers; ++l) {
-    n.wih[l].apply(B, in, H, b.gi.data(), 3 * H, sc);
-    n.whh[l].apply(B, hs[l].data(), H, b.gh.data(), 3 * H, sc);
+    product(rows, n.wih[l], B, in, H, b.gi.data(), 3 * H, sc);
+    product(rows, n.whh[l], B, hs[l].data(), H, b.gh.data(), 3 * H, sc);
     gru_cell(B, H, b.gi.data(), b.gh.data(), hs[l].data());
     in = hs[l].data();
   }
   layernorm(B, H, in, n.ln_gru_g.data(), n.ln_gru_b.data(), b.u.data());
-  n.fc_out.apply(B, b.u.data(), H, b.a.data(), H, sc);
+  product(rows, n.fc_out, B, b.u.data(), H, b.a.data(), H, sc);
   layernorm(B, H, b.a.data(), n.ln_out_g.data(), n.ln_out_b.data(), e);
 }
 
@@ -191,20 +197,20 @@ BatchBuffers::BatchBuffers(const PackedModel& m, int cap_, int threads) : cap(ca
 BatchBuffers::~BatchBuffers() = default;
 
 void packed_step(const PackedModel& m, BatchBuffers& b, int B) {
-  EncoderThread* t = b.e_enc_given ? nullptr : b.enc_thread.get();
+  EncoderThread* t = b.e_enc_given || b.rows ? nullptr : b.enc_thread.get();
   if (b.e_enc_given) {
     std::copy_n(b.e_enc_given, size_t(B) * m.h, b.e_enc.data());
   } else if (t) {
     t->net = &m.enc, t->b = &b, t->batch = B;
     t->worker.post(encoder_job, t);
   } else {
-    net_step(m.enc, b.s, B, b.x_enc.data(), b.h_enc, b.e_enc.data());
+    net_step(m.enc, b.s, B, b.x_enc.data(), b.h_enc, b.e_enc.data(), b.rows);
   }
-  net_step(m.pre, b.s, B, b.x_pre.data(), b.h_pre, b.e_pre.data());
+  net_step(m.pre, b.s, B, b.x_pre.data(), b.h_pre, b.e_pre.data(), b.rows);
   if (t) t->worker.wait();  // rethrows what the encoder threw
   const size_t n = size_t(B) * m.h;
   for (size_t i = 0; i < n; ++i) b.e_enc[i] += b.e_pre[i];
-  m.joint.apply(B, b.e_enc.data(), m.h, b.out.data(), m.d, b.s.scratch.data());
+  product(b.rows, m.joint, B, b.e_enc.data(), m.h, b.out.data(), m.d, b.s.scratch.data());
   AVec o(b.out.data(), Eigen::Index(B) * m.d);
   o = o.tanh();
 }
@@ -219,26 +225,44 @@ EncoderBuffers::EncoderBuffers(const PackedModel& m, int cap_) : cap(cap_) {
   h.assign(m.enc.layers, std::vector<float>(H, 0.f));
 }
 
-void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float* x, float* e) {
+void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float* x, float* e, RowSplit* rows) {
   const PackedNet& n = m.enc;
   const int H = n.h;
   float* sc = eb.scratch.data();
   float *in = eb.p0.data(), *out = eb.p1.data();  // [T, H] each, in turn input and output
-  n.fc_in.apply(T, x, n.in_stride, out, H, sc);
+  product(rows, n.fc_in, T, x, n.in_stride, out, H, sc);
   layernorm(T, H, out, n.ln_in_g.data(), n.ln_in_b.data(), in);
   for (int l = 0; l < n.layers; ++l) {
-    n.wih[l].apply(T, in, H, eb.gi.data(), 3 * H, sc);  // all frames' input gates at once
+    product(rows, n.wih[l], T, in, H, eb.gi.data(), 3 * H, sc);  // all frames' input gates at once
     float* hs = eb.h[l].data();
     for (int t = 0; t < T; ++t) {
-      n.whh[l].apply(1, hs, H, eb.gh.data(), 3 * H, sc);
+      product(rows, n.whh[l], 1, hs, H, eb.gh.data(), 3 * H, sc);
       gru_cell(1, H, eb.gi.data() + size_t(t) * 3 * H, eb.gh.data(), hs);
       std::copy_n(hs, H, out + size_t(t) * H);
     }
     std::swap(in, out);
   }
   layernorm(T, H, in, n.ln_gru_g.data(), n.ln_gru_b.data(), out);
-  n.fc_out.apply(T, out, H, in, H, sc);
+  product(rows, n.fc_out, T, out, H, in, H, sc);
   layernorm(T, H, in, n.ln_out_g.data(), n.ln_out_b.data(), e);
+}
+
+RowSplit::RowSplit(const PackedModel& m, int cap)
+    : scratch_(PackedLinear::scratch_floats(std::max({m.enc.in_stride, m.pre.in_stride, pad(m.h)}), cap), 0.f) {}
+
+void RowSplit::run(void* self) {
+  auto& r = *static_cast<RowSplit*>(self);
+  r.L_->apply_rows(r.split_, r.L_->out, r.batch_, r.x_, r.ldx_, r.y_, r.ldy_, r.scratch_.data());
+}
+
+void RowSplit::apply(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch) {
+  constexpr int A = PackedLinear::kRowAlign;
+  const int split = ((L.out + 1) / 2 + A - 1) / A * A;  // half the rows, whole blocks
+  if (split >= L.out) return L.apply(batch, x, ldx, y, ldy, scratch);
+  L_ = &L, split_ = split, batch_ = batch, x_ = x, ldx_ = ldx, y_ = y, ldy_ = ldy;
+  worker_.post(run, this);
+  L.apply_rows(0, split, batch, x, ldx, y, ldy, scratch);
+  worker_.wait();  // rethrows what the worker threw
 }
 
 }  // namespace transgesture::detail

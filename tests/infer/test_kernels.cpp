@@ -13,6 +13,7 @@
 #include "support/random.hpp"
 #include "support/simd_targets.hpp"
 #include "train/network.hpp"
+#include "transgesture/error.hpp"
 #include "transgesture/transgesture.hpp"
 
 using namespace transgesture;
@@ -137,4 +138,35 @@ TEST(Kernels, TheGeneratorOnEveryTargetMatchesTheTrainingNetwork) {
       EXPECT_LT(worst, bound) << to_string(p);
     }
   });
+}
+
+// Two threads share a product by rows (RowSplit): each range must give exactly the whole
+// product's rows and write nothing else.
+TEST(Kernels, RowRangesOfAProductAreBitwiseTheWholeProduct) {
+  test::ForEachTarget([&](const std::string& t) {
+    for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8})
+      for (auto [out, in] : {std::pair{768, 256}, std::pair{54, 256}, std::pair{37, 54}})
+        for (int batch : {1, 3, 21}) {
+          SCOPED_TRACE(testing::Message() << t << " " << to_string(p) << " out " << out << " batch " << batch);
+          const std::vector<float> w = rnd(size_t(out) * in, 5), b = rnd(out, 6), x = rnd(size_t(batch) * in, 7);
+          const PackedLinear L(w.data(), b.data(), out, in, p);
+          std::vector<float> whole(size_t(batch) * out), lo(whole.size(), -1.f), hi(whole.size(), -1.f);
+          std::vector<float> scratch(PackedLinear::scratch_floats(L.stride, batch));
+          L.apply(batch, x.data(), in, whole.data(), out, scratch.data());
+          const int split = 32;
+          L.apply_rows(0, split, batch, x.data(), in, lo.data(), out, scratch.data());
+          L.apply_rows(split, out, batch, x.data(), in, hi.data(), out, scratch.data());
+          for (size_t i = 0; i < whole.size(); ++i) {
+            const bool low = int(i % size_t(out)) < split;
+            ASSERT_EQ((low ? hi : lo)[i], -1.f) << "wrote outside its rows: " << i;
+            const float got = (low ? lo : hi)[i];
+            ASSERT_EQ(std::memcmp(&got, &whole[i], 4), 0) << i;
+          }
+        }
+  });
+  const std::vector<float> w = rnd(64 * 8, 1), b = rnd(64, 2);
+  const PackedLinear L(w.data(), b.data(), 64, 8, Precision::fp32);
+  std::vector<float> x(8), y(64), scratch(PackedLinear::scratch_floats(L.stride, 1));
+  for (auto [r0, r1] : {std::pair{8, 64}, std::pair{0, 65}, std::pair{32, 16}, std::pair{-16, 16}})
+    EXPECT_THROW(L.apply_rows(r0, r1, 1, x.data(), 8, y.data(), 64, scratch.data()), Error) << r0 << " " << r1;
 }

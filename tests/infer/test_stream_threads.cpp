@@ -1,6 +1,6 @@
-// StreamOptions::threads = 2 (the encoder on a worker thread): bitwise the frames of one
-// thread on every precision, clip length, chunking and SIMD target; validated; streams
-// moved, reset and destroyed cleanly.
+// StreamOptions::threads = 2 (a stream's encoder on a worker thread; generate()'s products
+// shared by rows): bitwise the frames of one thread on every precision, clip length, chunking
+// and SIMD target; validated; streams moved, reset and destroyed cleanly.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -136,5 +136,22 @@ TEST(StreamThreads, MovedResetAndDestroyedStreamsKeepWorking) {
     moved.GetFrames(raw.size() / 54, bvh.data(), raw.data());
     EXPECT_EQ(raw, want) << "round " << round;
     moved.Reset();
+  }
+}
+
+// generate() on two threads shares every product by rows: bitwise the frames of one thread,
+// on clips longer than the encoder's 256-frame batch, on every precision and SIMD target.
+TEST(StreamThreads, GenerateOnTwoThreadsIsBitwiseOneThread) {
+  for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8}) {
+    const Generator gen = make(p, 96);
+    const Audio a = tone(p == Precision::fp32 ? 9.3 : 1.3, 9);
+    test::ForEachTarget([&](const std::string& t) {
+      SCOPED_TRACE(to_string(p) + " on " + t);
+      const Generated one = generate(gen, a, "clip", StreamOptions{-1, 1});
+      const Generated two = generate(gen, a, "clip", StreamOptions{-1, 2});
+      ASSERT_GT(one.motion.num_frames, 30);
+      EXPECT_EQ(one.raw, two.raw);
+      EXPECT_EQ(one.motion.values, two.motion.values);
+    });
   }
 }
