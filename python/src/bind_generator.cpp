@@ -53,18 +53,19 @@ std::shared_ptr<PyGenerator> load(const std::filesystem::path& path, const std::
   o.smoothing = smoothing;
   tg::StreamOptions so;
   if (!lookahead.is_none()) {
-    so.lookahead = lookahead.cast<int>();
+    so.lookahead = lookahead.cast<int>();  // None is the library's -1 (the maximum); -1 itself is not
     if (so.lookahead < 0) throw py::value_error("lookahead must be >= 0 frames, got " + std::to_string(so.lookahead));
-    if (so.lookahead > 0 && !smoothing) throw py::value_error("lookahead > 0 needs smoothing=True");
   }
   std::shared_ptr<PyGenerator> g;
   {
     py::gil_scoped_release nogil;
     g = std::make_shared<PyGenerator>(tg::Generator::Load(path, o), so);
   }
-  if (so.lookahead > g->gen.SmoothingLookahead())
-    throw py::value_error("lookahead must be at most " + std::to_string(g->gen.SmoothingLookahead()) +
-                          " frames for this model, got " + std::to_string(so.lookahead));
+  try {
+    so.Validate(g->gen);  // the library's bounds (0 frames without smoothing)
+  } catch (const tg::Error& e) {
+    throw py::value_error(e.what());
+  }
   return g;
 }
 

@@ -64,9 +64,9 @@ def test_unknown_precision_and_options(model):
         tg.Generator.load(model, precision="fp64")
     with pytest.raises(ValueError, match="lookahead"):
         tg.Generator.load(model, lookahead=-1)
-    with pytest.raises(ValueError, match="smoothing"):
+    with pytest.raises(ValueError, match="without smoothing"):
         tg.Generator.load(model, smoothing=False, lookahead=3)
-    with pytest.raises(ValueError, match="at most 6"):
+    with pytest.raises(ValueError, match=r"0\.\.6 frames"):
         tg.Generator.load(model, lookahead=7)
 
 

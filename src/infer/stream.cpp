@@ -184,6 +184,8 @@ Generator::Generator(Generator&&) noexcept = default;
 
 void StreamOptions::Validate(const Generator& gen) const {
   const int max = gen.SmoothingLookahead();
+  if (lookahead > 0 && !gen.Options().smoothing)
+    fail("StreamOptions.lookahead", "must be 0 or -1 without smoothing, got " + std::to_string(lookahead));
   if (lookahead < -1 || lookahead > max)
     fail("StreamOptions.lookahead", "must be in 0.." + std::to_string(max) + " frames (or -1 for " +
                                         std::to_string(max) + "), got " + std::to_string(lookahead));
