@@ -138,7 +138,9 @@ struct FrameTimes {
 
 // One stream stepped frame by frame through its own path (Stream::Decode's: on 1 or 2
 // threads), each step timed: wall, the caller's thread CPU, the process CPU (with a worker).
-FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, int threads, double* mfcc_us) {
+// rows: one thread plus a RowSplit (every product shared by rows, as generate's two threads).
+FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, int threads, double* mfcc_us,
+                       bool rows = false) {
   Stream s = gen.CreateStream(StreamOptions{-1, threads});
   const size_t n = std::min(a.samples.size(), size_t((o.frames + 20) / 30.0 * 16000));
   auto t0 = Clock::now();
@@ -146,6 +148,8 @@ FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, i
   if (mfcc_us) *mfcc_us = 1e6 * secs(t0) / double(s.PendingSteps());
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
   detail::BatchBuffers& solo = detail::Access::solo(s);
+  std::unique_ptr<detail::RowSplit> split;
+  if (rows) solo.rows = (split = std::make_unique<detail::RowSplit>(impl.packed, 1)).get();
   Stream* p = &s;
   std::vector<double> us, cpu, pcpu, frame(gen.NumChannels());
   for (int k = 0; k < 20; ++k) detail::Access::step(impl, {&p, 1}, solo);  // warm-up
@@ -169,6 +173,7 @@ FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, i
 void per_frame(const Options& o, const Generator& gen, const Audio& a) {
   double mfcc_us = 0;
   const FrameTimes t1 = time_frames(o, gen, a, 1, &mfcc_us), t2 = time_frames(o, gen, a, 2, nullptr);
+  const FrameTimes tr = time_frames(o, gen, a, 1, nullptr, true);
   const double floor = blas_floor_us(o.hidden, 300);
   const Precision prec = parse_precision(o.quant);
   const double mv1 = matvec_floor_us(gen, prec, 1, 1000), mv2 = matvec_floor_us(gen, prec, 2, 1000);
@@ -183,6 +188,9 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
                   "\"worker_share\": %.3f, \"mfcc_us_per_frame\": %.2f, \"weight_bytes\": %zu}\n",
                   o.quant.c_str(), threads++, t.median, t.p99, t.thread_cpu, t.process_cpu, t.worker_share, mfcc_us,
                   gen.WeightBytes());
+    std::printf("{\"bench\": \"stream_rows\", \"quant\": \"%s\", \"threads\": 2, \"us_per_frame_median\": %.2f, "
+                "\"cpu_us_per_frame_median\": %.2f, \"process_cpu_us_per_frame_median\": %.2f}\n",
+                o.quant.c_str(), tr.median, tr.thread_cpu, tr.process_cpu);
   } else {
     std::printf("blas_floor: %.1f us/frame (plain OpenBLAS fp32 products over the same weights)\n", floor);
     std::printf("matvec_floor (%s): %.1f us on 1 thread, %.1f on 2 (one matrix-vector product over the same weight bytes)\n",
@@ -193,6 +201,8 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
                   "CPU time per frame %.1f us this thread, %.1f us the process; worker ran %.0f%% of encoder steps\n",
                   o.quant.c_str(), threads, threads > 1 ? "s" : "", t.median, t.p99, t.thread_cpu, t.process_cpu,
                   100 * t.worker_share), ++threads;
+    std::printf("stream (%s, 2 threads, rows shared as in generate): %.1f us/frame median; CPU %.1f us this thread, "
+                "%.1f us the process\n", o.quant.c_str(), tr.median, tr.thread_cpu, tr.process_cpu);
     std::printf("MFCC %.1f us/frame; weights %.2f MB\n", mfcc_us, gen.WeightBytes() / 1e6);
   }
   std::fflush(stdout);
