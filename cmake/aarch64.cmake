@@ -10,11 +10,17 @@ set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
 # header-only and architecture-independent) from the host's /usr/include and /usr/share.
 set(CMAKE_IGNORE_PATH /usr/lib/x86_64-linux-gnu /usr/lib/x86_64-linux-gnu/cmake)
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
-# Test executables (and gtest_discover_tests) run through qemu; arm64 libc and ld.so come
-# from the multiarch packages. OpenBLAS's thread pool never finishes starting under
-# qemu-user 7.2 (even an empty program linked with it spins), so it gets one thread.
+# Test executables (and gtest_discover_tests) run through qemu-user with the multiarch arm64
+# loader and libraries (libc6:arm64 in /lib/aarch64-linux-gnu): `-L /`, never the cross
+# toolchain's sysroot /usr/aarch64-linux-gnu. Its ld.so (libc6-arm64-cross, 2.36-8cross1 in
+# Debian 12) would load the multiarch libc.so.6 (2.36-9+deb12u*), and the first pthread_create
+# then loops forever walking its stack cache, a list in ld.so's private data that the two
+# builds do not agree on (std::thread, OpenBLAS's pool: every program that starts a thread).
 find_program(TG_QEMU_AARCH64 qemu-aarch64 REQUIRED)
-set(CMAKE_CROSSCOMPILING_EMULATOR /usr/bin/env OPENBLAS_NUM_THREADS=1 ${TG_QEMU_AARCH64} -L /usr/aarch64-linux-gnu)
+if(NOT EXISTS /lib/ld-linux-aarch64.so.1)
+  message(FATAL_ERROR "cmake/aarch64.cmake: /lib/ld-linux-aarch64.so.1 is missing (install libc6:arm64)")
+endif()
+set(CMAKE_CROSSCOMPILING_EMULATOR ${TG_QEMU_AARCH64} -L /)
 # Debian's liblo-dev cannot be installed for two architectures at once (installing the arm64
 # one removes the amd64 one), so a cross build uses the arm64 run-time library (liblo7:arm64)
 # with the host's headers (liblo-dev, endian-neutral), through a .pc file made in the build
