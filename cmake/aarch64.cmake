@@ -13,9 +13,9 @@ set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgco
 # Test executables (and gtest_discover_tests) run through qemu-user with the multiarch arm64
 # loader and libraries (libc6:arm64 in /lib/aarch64-linux-gnu): `-L /`, never the cross
 # toolchain's sysroot /usr/aarch64-linux-gnu. Its ld.so (libc6-arm64-cross, 2.36-8cross1 in
-# Debian 12) would load the multiarch libc.so.6 (2.36-9+deb12u*), and the first pthread_create
-# then loops forever walking its stack cache, a list in ld.so's private data that the two
-# builds do not agree on (std::thread, OpenBLAS's pool: every program that starts a thread).
+# Debian 12) would load the multiarch libc.so.6 (2.36-9+deb12u*), and then the first
+# pthread_create, or a forked child, loops forever walking glibc's thread-stack lists, kept in
+# ld.so's data that the two builds do not agree on (docs/arm64.md).
 find_program(TG_QEMU_AARCH64 qemu-aarch64 REQUIRED)
 if(NOT EXISTS /lib/ld-linux-aarch64.so.1)
   message(FATAL_ERROR "cmake/aarch64.cmake: /lib/ld-linux-aarch64.so.1 is missing (install libc6:arm64)")
