@@ -1,6 +1,7 @@
 // Streaming step micro-benchmarks: one network step (+ smoothing and Euler) for a batch of
-// streams, per weight precision. Counter frames_per_s = stream-frames per second; a stream
-// needs 30 of them per second of audio.
+// streams, per weight precision. Counter frames_per_s = stream-frames per second of CPU; a
+// stream needs 30 of them per second of audio. BM_Layer: one 768x256 product (a GRU layer's
+// wih) on a batch of streams, counter gmac_per_s (multiply-adds per second of CPU).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -53,7 +54,27 @@ void BM_Step(benchmark::State& state) {
 }
 BENCHMARK(BM_Step)
     ->ArgNames({"precision", "streams"})
-    ->ArgsProduct({{int(Precision::fp32), int(Precision::fp16), int(Precision::int16), int(Precision::int8)}, {1, 16, 128}})
+    ->ArgsProduct({{int(Precision::fp32), int(Precision::fp16), int(Precision::int16), int(Precision::int8)},
+                   {1, 32, 128, 256}})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_Layer(benchmark::State& state) {
+  const int out = 768, in = 256, n = int(state.range(1));
+  std::vector<float> w(size_t(out) * in), bias(out, 0.1f), x(size_t(n) * in), y(size_t(n) * out);  // [out, in], [n, in], [n, out]
+  for (size_t i = 0; i < w.size(); ++i) w[i] = float(int(i % 61) - 30) / 300.f;
+  for (size_t i = 0; i < x.size(); ++i) x[i] = float(int(i % 37) - 18) / 20.f;
+  const detail::PackedLinear L(w.data(), bias.data(), out, in, Precision(state.range(0)));
+  std::vector<float> scratch(detail::PackedLinear::scratch_floats(in, n));
+  for (auto _ : state) {
+    L.apply(n, x.data(), in, y.data(), out, scratch.data());
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.counters["gmac_per_s"] = benchmark::Counter(1e-9 * out * in * double(n) * double(state.iterations()),
+                                                    benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Layer)
+    ->ArgNames({"precision", "streams"})
+    ->ArgsProduct({{int(Precision::fp32), int(Precision::int8)}, {1, 128}})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -14,16 +14,16 @@
 
 namespace transgesture::detail {
 
-// Rows of packed weights and inputs are padded with zeros to a multiple of kPad floats: a
-// whole number of vectors on every SIMD target (at most 16 lanes are used).
-constexpr int kPad = 16;
+// Packed weights are stored in blocks of kBlock rows (the last padded with zero rows).
+constexpr int kBlock = 16;
 
-// y[b, r] = dot(W[r], x[b]) + bias[r]; W rows padded with zeros to `stride` (a multiple of
-// kPad) and stored as fp32, fp16, int16 or int8 with a per-row scale. Row r of stream b is
-// computed the same way whatever the batch, so batched and solo steps agree bitwise.
-// apply() runs the best kernel for this CPU (kernels.cpp, chosen at run time).
+// y[b, r] = dot(W[r], x[b]) + bias[r]: one chain of FMAs over k in order per row (kernels.cpp
+// says exactly), the same whatever the batch, so batched and solo steps agree bitwise.
+// W is stored as fp32, fp16, int16 or int8 (with a per-row scale), in blocks [in][kBlock]:
+// weight (r, k) at index(r, k). scale (1 for fp32 and fp16) and bias are padded to whole
+// blocks. apply() runs the best kernel for this CPU (kernels.cpp, chosen at run time).
 struct PackedLinear {
-  int in = 0, out = 0, stride = 0;
+  int in = 0, out = 0;
   Precision precision = Precision::fp32;
   std::vector<float> w32, scale, bias;
   std::vector<uint16_t> w16;
@@ -31,15 +31,18 @@ struct PackedLinear {
   std::vector<int8_t> w8;
   PackedLinear() = default;
   PackedLinear(const float* w, const float* b, int out, int in, Precision p);
-  // x [B, stride] (row stride ldx), y [B, out] (row stride ldy); scratch of at least
-  // scratch_floats(stride, B) floats (decoded rows, or the batch's inputs transposed).
+  int blocks() const { return (out + kBlock - 1) / kBlock; }
+  static size_t index(int in, int r, int k) { return (size_t(r / kBlock) * in + k) * kBlock + r % kBlock; }
+  size_t index(int r, int k) const { return index(in, r, k); }
+  // x [B, in] (row stride ldx), y [B, out] (row stride ldy); scratch of at least
+  // scratch_floats(in, B) floats (a batch's row blocks decoded to fp32).
   void apply(int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const;
-  static size_t scratch_floats(int stride, int batch) { return size_t(stride) * size_t(batch < 4 ? 4 : batch); }
+  static size_t scratch_floats(int in, int batch) { return batch > 1 ? size_t(4 * kBlock) * in : 0; }
   size_t bytes() const;
 };
 
 struct PackedNet {
-  int in = 0, in_stride = 0, h = 0, layers = 0;
+  int in = 0, in_stride = 0, h = 0, layers = 0;  // in_stride: of the input buffers (= in)
   PackedLinear fc_in, fc_out;
   std::vector<PackedLinear> wih, whh;
   std::vector<float> ln_in_g, ln_in_b, ln_gru_g, ln_gru_b, ln_out_g, ln_out_b;
@@ -62,7 +65,7 @@ const char* dispatched_target();
 // Scratch of one network's step on up to `cap` streams.
 struct NetScratch {
   NetScratch(const PackedModel& m, int cap);
-  std::vector<float> a, u, gi, gh, scratch;  // [cap, H] twice, [cap, 3H] twice, scratch_floats(stride, cap)
+  std::vector<float> a, u, gi, gh, scratch;  // [cap, H] twice, [cap, 3H] twice, scratch_floats(widest in, cap)
 };
 
 struct BatchBuffers;

@@ -2,10 +2,18 @@
 // (SSE4/AVX2/AVX-512 on x86, NEON/SVE on ARM, plus EMU128); the best one the CPU has is
 // chosen at run time (HWY_DYNAMIC_DISPATCH). Matrix-vector / small-batch products on packed
 // weights (fp32, fp16, int16 / int8 with a per-row scale), fp32 accumulation.
-// One stream is bandwidth-bound on its ~1.75 M weights, so each row block is read once per
-// step and applied to every stream of the batch while it sits in L1. Within one target, a
-// row's arithmetic (one chain of FMAs over k, then a sum of the lanes) is the same in every
-// block shape, so batched and solo steps agree bitwise.
+//
+// The arithmetic (the same for every precision, block shape and batch): each output row is
+// one FMA chain over k = 0 .. in-1 from 0, then y = fma(acc, scale, bias) (scale 1 for fp32
+// and fp16, so that is acc + bias). Weights are packed in blocks of 16 rows, [in][16] each,
+// so a vector holds up to 16 rows at one k and each lane is its own row's chain. Hence:
+//  - batched and solo steps agree bitwise on every target (tests/infer/test_kernels.cpp);
+//  - the result does not depend on the vector width: targets with a fused MulAdd (AVX2,
+//    AVX-512, NEON, SVE) give bitwise the same. SSE4 and EMU128 (Highway 1.0.3: mul, then
+//    add) round twice per step and differ from those by rounding only.
+// One stream is bandwidth-bound (each weight used once): several row vectors at a time
+// share a broadcast of x[k]. Many streams are compute-bound: tiles of R row vectors x S
+// streams, each weight vector loaded (quantised ones decoded once per product) for all S.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "infer/kernels.cpp"
 #include <hwy/foreach_target.h>  // re-includes this file once per target
@@ -20,277 +28,156 @@ HWY_BEFORE_NAMESPACE();
 namespace transgesture::detail::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// Lanes per vector, by weight type: at most 16, so rows padded to kPad = 16 floats are whole
-// vectors on every target. fp32 uses at most 8: on AVX-512 the 16-lane version was slower
-// (measured on an AMD EPYC: the shorter loops and wider lane sums cost more than they
-// save), while the quantised types gain from 16 (their decoding is the work).
-template <class W>
-using DW = hn::CappedTag<float, std::is_same_v<W, float> ? 8 : 16>;
+// Up to a block's 16 rows per vector (Highway's lane counts are powers of two, so a block
+// is a whole number of vectors: 1 on AVX-512, 2 on AVX2, 4 on SSE4 / NEON, SVE any).
+using DF = hn::CappedTag<float, kBlock>;
+using VF = hn::Vec<DF>;
 
-template <class D>
-HWY_INLINE hn::Vec<D> load_w(D d, const float* w) { return hn::LoadU(d, w); }
-template <class D>
-HWY_INLINE hn::Vec<D> load_w(D d, const uint16_t* w) {
-  const hn::Rebind<hwy::float16_t, D> dh;
-  return hn::PromoteTo(d, hn::LoadU(dh, reinterpret_cast<const hwy::float16_t*>(w)));
+HWY_INLINE VF load_w(DF d, const float* w) { return hn::LoadU(d, w); }
+HWY_INLINE VF load_w(DF d, const uint16_t* w) {
+  return hn::PromoteTo(d, hn::LoadU(hn::Rebind<hwy::float16_t, DF>(), reinterpret_cast<const hwy::float16_t*>(w)));
 }
-template <class D>
-HWY_INLINE hn::Vec<D> load_w(D d, const int16_t* w) {
-  const hn::Rebind<int32_t, D> di;
-  return hn::ConvertTo(d, hn::PromoteTo(di, hn::LoadU(hn::Rebind<int16_t, D>(), w)));
+HWY_INLINE VF load_w(DF d, const int16_t* w) {
+  return hn::ConvertTo(d, hn::PromoteTo(hn::Rebind<int32_t, DF>(), hn::LoadU(hn::Rebind<int16_t, DF>(), w)));
 }
-template <class D>
-HWY_INLINE hn::Vec<D> load_w(D d, const int8_t* w) {
-  const hn::Rebind<int32_t, D> di;
-  return hn::ConvertTo(d, hn::PromoteTo(di, hn::LoadU(hn::Rebind<int8_t, D>(), w)));
+HWY_INLINE VF load_w(DF d, const int8_t* w) {
+  return hn::ConvertTo(d, hn::PromoteTo(hn::Rebind<int32_t, DF>(), hn::LoadU(hn::Rebind<int8_t, DF>(), w)));
 }
 
-template <class D>
-HWY_INLINE float hsum(D d, hn::Vec<D> v) { return hn::GetLane(hn::SumOfLanes(d, v)); }
+// Offset of (row r, k = 0) in weights whose first block is b0: element k is 16 k further.
+HWY_INLINE size_t at(int in, int b0, int r) { return size_t(r / kBlock - b0) * kBlock * in + r % kBlock; }
 
-// The first `count` (< lanes) floats at p, zeros after: reads nothing past p + count
-// (Highway 1.0.3's MaskedLoad on SSE4 loads the whole vector).
-template <class D>
-HWY_INLINE hn::Vec<D> load_tail(D d, const float* p, int count) {
-  HWY_ALIGN float buf[16] = {};
-  for (int i = 0; i < count; ++i) buf[i] = p[i];
-  return hn::Load(d, buf);
+// y[r .. r + N) of one stream from the chains' sums; rows past `out` are padding.
+HWY_INLINE void finish(const PackedLinear& L, int r, VF acc, float* y) {
+  const DF d;
+  const int N = int(hn::Lanes(d));
+  const VF v = hn::MulAdd(acc, hn::LoadU(d, L.scale.data() + r), hn::LoadU(d, L.bias.data() + r));
+  if (r + N <= L.out) return hn::StoreU(v, d, y + r);
+  HWY_ALIGN float t[kBlock];
+  hn::Store(v, d, t);
+  std::copy_n(t, L.out - r, y + r);
 }
 
 // Named accumulators, not arrays: SVE vectors are sizeless and cannot be array elements.
-#define TG_R4(X) X(0) X(1) X(2) X(3)
-#define TG_R8(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7)
+#define TG_V8(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7)
+#define TG_V4(X) X(0) X(1) X(2) X(3)
+#define TG_S6(X) X(0) X(1) X(2) X(3) X(4) X(5)
 
-// Over k < n: full vectors, then a zero-filled tail (x is read only up to n: rows of H-wide
-// buffers are packed back to back). The weights are padded with zeros up to the stride.
-#define TG_FULL(p) hn::LoadU(d, p)
-#define TG_TAIL(p) load_tail(d, p, n - k)
-#define TG_OVER_K(LOADS, BODY)       \
-  {                                  \
-    const int L = int(hn::Lanes(d)); \
-    int k = 0;                       \
-    for (; k + L <= n; k += L) {     \
-      LOADS(TG_FULL)                 \
-      BODY                           \
-    }                                \
-    if (k < n) {                     \
-      LOADS(TG_TAIL)                 \
-      BODY                           \
-    }                                \
+// One stream, R (<= 8) row vectors from row r0: R independent chains hide the FMA latency.
+template <int R, class W>
+HWY_INLINE void solo_rows(const PackedLinear& L, const W* w, int r0, const float* x, float* y) {
+  const DF d;
+  const int N = int(hn::Lanes(d)), in = L.in;
+#define TG_Z(i) const W* p##i = w + at(in, 0, r0 + (i < R ? i : 0) * N); VF a##i = hn::Zero(d);
+#define TG_F(i) if constexpr (i < R) a##i = hn::MulAdd(load_w(d, p##i + size_t(k) * kBlock), xk, a##i);
+#define TG_Y(i) if constexpr (i < R) finish(L, r0 + i * N, a##i, y);
+  TG_V8(TG_Z)
+  for (int k = 0; k < in; ++k) {
+    const VF xk = hn::Set(d, x[k]);
+    TG_V8(TG_F)
   }
-
-// acc[i] = dot(w_i, x) over n for 8 / 4 / 1 rows spaced `stride` apart.
-template <class W>
-HWY_INLINE void dot8(const W* w, size_t stride, const float* x, int n, float* acc) {
-  const DW<W> d;
-  using VF = hn::Vec<decltype(d)>;
-#define TG_Z(i) VF a##i = hn::Zero(d);
-#define TG_F(i) a##i = hn::MulAdd(load_w(d, w + i * stride + k), xv, a##i);
-#define TG_S(i) acc[i] = hsum(d, a##i);
-#define TG_X1(LD) const VF xv = LD(x + k);
-  TG_R8(TG_Z)
-  TG_OVER_K(TG_X1, TG_R8(TG_F))
-  TG_R8(TG_S)
-}
-
-// LW: the stored weight type, which sets the lanes; T: what w holds (LW, or decoded fp32).
-template <class LW, class T>
-HWY_INLINE void dot4(const T* w, size_t stride, const float* x, int n, float* acc) {
-  const DW<LW> d;
-  using VF = hn::Vec<decltype(d)>;
-  TG_R4(TG_Z)
-  TG_OVER_K(TG_X1, TG_R4(TG_F))
-  TG_R4(TG_S)
-}
-
-template <class W>
-HWY_INLINE float dot1(const W* w, const float* x, int n) {
-  const DW<W> d;
-  auto a = hn::Zero(d);
-  using VF = hn::Vec<decltype(d)>;
-  TG_OVER_K(TG_X1, a = hn::MulAdd(load_w(d, w + k), xv, a);)
-  return hsum(d, a);
-}
-
-// 4 rows x 3 streams: the arithmetic of dot4 per (row, stream), each weight vector loaded
-// once for the three streams. acc[s][i]; the streams' inputs are x, x + ldx, x + 2 ldx.
-// w holds fp32 (decoded) weights; the lanes are those of the stored type W, as in dot4.
-template <class W>
-HWY_INLINE void dot4x3(const float* w, size_t stride, const float* x, size_t ldx, int n, float (*acc)[4]) {
-  const DW<W> d;
-  using VF = hn::Vec<decltype(d)>;
-#define TG_Z3(i) VF a##i = hn::Zero(d), b##i = hn::Zero(d), c##i = hn::Zero(d);
-#define TG_F3(i)                                    \
-  {                                                 \
-    const VF wv = hn::LoadU(d, w + i * stride + k); \
-    a##i = hn::MulAdd(wv, u, a##i);                 \
-    b##i = hn::MulAdd(wv, v, b##i);                 \
-    c##i = hn::MulAdd(wv, t, c##i);                 \
-  }
-#define TG_S3(i) acc[0][i] = hsum(d, a##i), acc[1][i] = hsum(d, b##i), acc[2][i] = hsum(d, c##i);
-  TG_R4(TG_Z3)
-  const float *x1 = x + ldx, *x2 = x + 2 * ldx;
-#define TG_X3(LD) const VF u = LD(x + k), v = LD(x1 + k), t = LD(x2 + k);
-  TG_OVER_K(TG_X3, TG_R4(TG_F3))
-  TG_R4(TG_S3)
-}
+  TG_V8(TG_Y)
 #undef TG_Z
 #undef TG_F
-#undef TG_S
-#undef TG_Z3
-#undef TG_F3
-#undef TG_S3
-#undef TG_X1
-#undef TG_X3
-#undef TG_OVER_K
-#undef TG_FULL
-#undef TG_TAIL
-#undef TG_R4
-#undef TG_R8
-
-// Streams in lanes (x86 targets, fp32, a whole vector of streams or more): per (row, stream)
-// exactly the arithmetic of dot8 / dot4 -- L chains of FMAs over k = j, j + L, ..., then the
-// tree of Highway's SumOfLanes on x86 -- but with the streams across the vector, so each
-// weight is one broadcast for a whole vector of streams and every FMA is full width. The
-// inputs are transposed once per product, a vector of streams at a time (zeros past `in`).
-#undef TG_STREAMS_IN_LANES  // this file is compiled once per target: decide afresh each time
-#if HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_SSE4
-#define TG_STREAMS_IN_LANES 1
-constexpr int kSoloLanes = int(hn::MaxLanes(DW<float>()));  // dot8's lanes: 8, or 4 on SSE4
-
-// SumOfLanes on x86 for 8 lanes: (a0+a4)+(a2+a6) and (a1+a5)+(a3+a7), then their sum; for 4
-// lanes: (a0+a2)+(a1+a3). Additions commute bitwise, so only the grouping matters.
-template <class V>
-HWY_INLINE V lane_tree(V* a) {
-  if constexpr (kSoloLanes == 8) {
-#pragma GCC unroll 4
-    for (int i = 0; i < 4; ++i) a[i] = hn::Add(a[i], a[i + 4]);
-  }
-  return hn::Add(hn::Add(a[0], a[2]), hn::Add(a[1], a[3]));
+#undef TG_Y
 }
 
-// One row x S vectors of streams: out[s * V + i] = dot(w, x of stream i of group s), k < kend;
-// xt: S groups of [kend][V], `gstride` floats apart. One broadcast weight feeds S FMAs.
-template <int S>
-HWY_INLINE void row_x_streams(const float* w, const float* xt, size_t gstride, int kend, float* out) {
-  const hn::ScalableTag<float> d;
-  using V = hn::Vec<decltype(d)>;
-  constexpr int L = kSoloLanes;
-  const size_t nv = hn::Lanes(d);
-  V acc[S][L];  // fully unrolled below, so these stay in registers
-#pragma GCC unroll 8
-  for (int g = 0; g < S; ++g)
-#pragma GCC unroll 8
-    for (int j = 0; j < L; ++j) acc[g][j] = hn::Zero(d);
-  for (int k = 0; k < kend; k += L) {
-#pragma GCC unroll 8
-    for (int j = 0; j < L; ++j) {
-      const V wv = hn::Set(d, w[k + j]);
-#pragma GCC unroll 8
-      for (int g = 0; g < S; ++g) acc[g][j] = hn::MulAdd(wv, hn::LoadU(d, xt + g * gstride + size_t(k + j) * nv), acc[g][j]);
-    }
-  }
-#pragma GCC unroll 8
-  for (int g = 0; g < S; ++g) hn::Store(lane_tree(acc[g]), d, out + g * nv);
-}
+// Registers per tile: R * S accumulators + R weights + a broadcast. 32 vector registers
+// (AVX-512, NEON, SVE): 4 x 6; 16 (AVX2, SSE4): 2 x 6.
+constexpr int kTileRows = (HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_SSE4 || HWY_TARGET == HWY_SSSE3) ? 2 : 4;
+constexpr int kTileStreams = 6;
 
-// The first (batch / V) * V streams of the batch; returns how many it did (the rest go the
-// usual way).
-HWY_INLINE int apply_streams_in_lanes(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy,
-                                      float* scratch) {
-  const hn::ScalableTag<float> d;
-  const int V = int(hn::Lanes(d)), done = batch / V * V;
-  if (done == 0) return 0;
-  const int kend = (L.in + kSoloLanes - 1) / kSoloLanes * kSoloLanes;  // dot8's last (zero-filled) vector
-  // [done / V][kend][V]: each group's inputs contiguous (a stride of `done` floats between k
-  // would map them onto a few L1 sets).
-  float* xt = scratch;
-  const size_t gstride = size_t(kend) * V;
-  for (int b = 0; b < done; ++b) {
-    const float* xb = x + size_t(b) * ldx;
-    float* col = xt + size_t(b / V) * gstride + b % V;
-    for (int k = 0; k < kend; ++k) col[size_t(k) * V] = k < L.in ? xb[k] : 0.f;
+// S (<= 6) streams x R (<= 4) row vectors from row r0 of fp32 weights w (first block b0).
+template <int R, int S>
+HWY_INLINE void tile(const PackedLinear& L, const float* w, int b0, int r0, const float* x, int ldx, float* y,
+                     int ldy) {
+  const DF d;
+  const int N = int(hn::Lanes(d)), in = L.in;
+#define TG_P(i) const float* p##i = w + at(in, b0, r0 + (i < R ? i : 0) * N);
+#define TG_Z(s) \
+  const float* x##s = x + size_t(s < S ? s : 0) * ldx; VF a0##s = hn::Zero(d), a1##s = a0##s, a2##s = a0##s, a3##s = a0##s;
+#define TG_W(i) const VF w##i = hn::LoadU(d, p##i + size_t(k) * kBlock);
+#define TG_FMA(i, s) if constexpr (i < R) a##i##s = hn::MulAdd(w##i, xs, a##i##s);
+#define TG_F(s)                                                             \
+  if constexpr (s < S) {                                                    \
+    const VF xs = hn::Set(d, x##s[k]);                                      \
+    TG_FMA(0, s) TG_FMA(1, s) TG_FMA(2, s) TG_FMA(3, s)                     \
   }
-  // Registers: S * 8 accumulators (32 vector registers on AVX-512, 16 on AVX2 and SSE4).
-  constexpr int S = kSoloLanes == 8 && HWY_TARGET != HWY_AVX2 ? 3 : 1;
-  // Results of 16 rows gathered, then written a stream at a time: 16 floats in a row each,
-  // instead of a scattered store per (row, stream).
-  constexpr int kRows = 16;
-  HWY_ALIGN float tile[kRows][S * 16];
-  const float* w = L.w32.data();
-  auto groups = [&](auto s_tag, int g) {
-    constexpr int G = decltype(s_tag)::value;
-    for (int r0 = 0; r0 < L.out; r0 += kRows) {
-      const int rows = std::min(kRows, L.out - r0);
-      for (int r = 0; r < rows; ++r)
-        row_x_streams<G>(w + size_t(r0 + r) * L.stride, xt + size_t(g / V) * gstride, gstride, kend, tile[r]);
-      for (int i = 0; i < G * V; ++i) {
-        float* yr = y + size_t(g + i) * ldy + r0;
-        for (int r = 0; r < rows; ++r) yr[r] = tile[r][i] + L.bias[r0 + r];
-      }
-    }
-  };
-  int g = 0;
-  for (; g + S * V <= done; g += S * V) groups(std::integral_constant<int, S>(), g);
-  for (; g < done; g += V) groups(std::integral_constant<int, 1>(), g);
-  return done;
+#define TG_YR(i, s) if constexpr (i < R) finish(L, r0 + i * N, a##i##s, y + size_t(s) * ldy);
+#define TG_Y(s) if constexpr (s < S) { TG_YR(0, s) TG_YR(1, s) TG_YR(2, s) TG_YR(3, s) }
+  TG_V4(TG_P)
+  TG_S6(TG_Z)
+  for (int k = 0; k < in; ++k) {
+    TG_V4(TG_W)
+    TG_S6(TG_F)
+  }
+  TG_S6(TG_Y)
+#undef TG_P
+#undef TG_Z
+#undef TG_W
+#undef TG_FMA
+#undef TG_F
+#undef TG_YR
+#undef TG_Y
 }
-#endif
+#undef TG_V8
+#undef TG_V4
+#undef TG_S6
 
-// Decodes n (a multiple of kPad) weights to fp32: exact, so results equal the solo path.
-template <class W>
-HWY_INLINE void decode_rows(const W* w, size_t n, float* out) {
-  const DW<W> d;
-  for (size_t k = 0; k < n; k += hn::Lanes(d)) hn::StoreU(load_w(d, w + k), d, out + k);
+// Every stream of the batch over R row vectors from r0: tiles of kTileStreams, then the rest.
+template <int R>
+HWY_INLINE void tiles(const PackedLinear& L, const float* w, int b0, int r0, int batch, const float* x, int ldx,
+                      float* y, int ldy) {
+  constexpr int S = kTileStreams;
+  int s = 0;
+  for (; s + S <= batch; s += S) tile<R, S>(L, w, b0, r0, x + size_t(s) * ldx, ldx, y + size_t(s) * ldy, ldy);
+  x += size_t(s) * ldx, y += size_t(s) * ldy;
+  switch (batch - s) {
+    case 1: return tile<R, 1>(L, w, b0, r0, x, ldx, y, ldy);
+    case 2: return tile<R, 2>(L, w, b0, r0, x, ldx, y, ldy);
+    case 3: return tile<R, 3>(L, w, b0, r0, x, ldx, y, ldy);
+    case 4: return tile<R, 4>(L, w, b0, r0, x, ldx, y, ldy);
+    case 5: return tile<R, 5>(L, w, b0, r0, x, ldx, y, ldy);
+  }
+  static_assert(S == 6);
 }
 
 template <class W>
 HWY_INLINE void apply_typed(const PackedLinear& L, const W* w, int batch, const float* x, int ldx, float* y,
                             int ldy, float* scratch) {
-  const int n = L.stride, in = L.in;
-  const bool scaled = L.precision == Precision::int8 || L.precision == Precision::int16;
-  auto finish = [&](int r, float acc) { return (scaled ? acc * L.scale[r] : acc) + L.bias[r]; };
-  int r = 0;
-  if (batch == 1) {  // eight independent FMA chains hide the FMA latency
-    float acc[8];
-    for (; r + 8 <= L.out; r += 8) {
-      dot8(w + size_t(r) * n, n, x, in, acc);
-      for (int i = 0; i < 8; ++i) y[r + i] = finish(r + i, acc[i]);
-    }
-    for (; r < L.out; ++r) y[r] = finish(r, dot1(w + size_t(r) * n, x, in));
+  const DF d;
+  const int N = int(hn::Lanes(d)), nv = (L.out + N - 1) / N;  // row vectors with a row < out
+  if (batch == 1) {
+    int v = 0;
+    for (; v + 8 <= nv; v += 8) solo_rows<8>(L, w, v * N, x, y);
+    if (v + 4 <= nv) solo_rows<4>(L, w, v * N, x, y), v += 4;
+    if (v + 2 <= nv) solo_rows<2>(L, w, v * N, x, y), v += 2;
+    if (v < nv) solo_rows<1>(L, w, v * N, x, y);
     return;
   }
-#ifdef TG_STREAMS_IN_LANES
-  if constexpr (std::is_same_v<W, float>) {
-    const int done = apply_streams_in_lanes(L, batch, x, ldx, y, ldy, scratch);
-    x += size_t(done) * ldx, y += size_t(done) * ldy, batch -= done;
-    if (batch == 0) return;
-  }
-#endif
-  for (; r + 4 <= L.out; r += 4) {
-    const W* wr = w + size_t(r) * n;
+  // Groups of whole blocks holding at least one tile's rows, decoded to fp32 once (exact).
+  constexpr int R = kTileRows;
+  const int gv = std::max(R, kBlock / N), gb = gv * N / kBlock;  // vectors, blocks per group
+  for (int v0 = 0; v0 < nv; v0 += gv) {
+    const int b0 = v0 * N / kBlock;
     const float* wf;
     if constexpr (std::is_same_v<W, float>) {
-      wf = wr;
+      wf = w + size_t(b0) * kBlock * L.in;
     } else {
-      decode_rows(wr, size_t(4) * n, scratch);
+      const size_t n = size_t(std::min(gb, L.blocks() - b0)) * kBlock * L.in;  // [blocks][in][16]
+      const W* src = w + size_t(b0) * kBlock * L.in;
+      for (size_t i = 0; i < n; i += N) hn::StoreU(load_w(d, src + i), d, scratch + i);
       wf = scratch;
     }
-    int b = 0;
-    float accs[3][4];
-    for (; b + 3 <= batch; b += 3) {
-      dot4x3<W>(wf, n, x + size_t(b) * ldx, size_t(ldx), L.in, accs);
-      for (int s = 0; s < 3; ++s)
-        for (int i = 0; i < 4; ++i) y[size_t(b + s) * ldy + r + i] = finish(r + i, accs[s][i]);
-    }
-    for (; b < batch; ++b) {
-      dot4<W>(wf, n, x + size_t(b) * ldx, in, accs[0]);
-      for (int i = 0; i < 4; ++i) y[size_t(b) * ldy + r + i] = finish(r + i, accs[0][i]);
+    for (int v = v0; v < std::min(v0 + gv, nv); v += R) {
+      switch (std::min(R, nv - v)) {
+        case 1: tiles<1>(L, wf, b0, v * N, batch, x, ldx, y, ldy); break;
+        case 2: tiles<2>(L, wf, b0, v * N, batch, x, ldx, y, ldy); break;
+        case 3: tiles<3>(L, wf, b0, v * N, batch, x, ldx, y, ldy); break;
+        default: tiles<R>(L, wf, b0, v * N, batch, x, ldx, y, ldy);
+      }
     }
   }
-  for (; r < L.out; ++r)
-    for (int b = 0; b < batch; ++b)
-      y[size_t(b) * ldy + r] = finish(r, dot1(w + size_t(r) * n, x + size_t(b) * ldx, in));
 }
 
 void apply_packed(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch) {

@@ -1,4 +1,4 @@
-// The packed network: weights packed once (rows padded, fp16 / int16 / int8 quantised), and
+// The packed network: weights packed once (in row blocks, fp16 / int16 / int8 quantised), and
 // one batched step (the products are the run-time dispatched kernels of kernels.cpp; the
 // gates and LayerNorm are plain code, the same on every CPU).
 #include <algorithm>
@@ -64,8 +64,6 @@ void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vec
   layernorm(B, H, b.a.data(), n.ln_out_g.data(), n.ln_out_b.data(), e);
 }
 
-int pad(int n) { return (n + kPad - 1) / kPad * kPad; }
-
 void encoder_job(void* p) {
   auto& t = *static_cast<EncoderThread*>(p);
   net_step(*t.net, t.s, t.batch, t.b->x_enc.data(), t.b->h_enc, t.b->e_enc.data());
@@ -93,35 +91,36 @@ uint16_t f16_from_f32(float f) {
 }
 
 PackedLinear::PackedLinear(const float* w, const float* b, int out_, int in_, Precision p)
-    : in(in_), out(out_), stride(pad(in_)), precision(p), bias(b, b + out_) {
-  const size_t n = size_t(out) * stride;
-  std::vector<float> padded(n, 0.f);
-  for (int r = 0; r < out; ++r) std::copy_n(w + size_t(r) * in, in, padded.data() + size_t(r) * stride);
-  if (p == Precision::fp32) {
-    w32 = std::move(padded);
-  } else if (p == Precision::fp16) {
-    w16.resize(n);
-    for (size_t k = 0; k < n; ++k) w16[k] = f16_from_f32(padded[k]);
-  } else {
-    const float q = p == Precision::int8 ? 127.f : 32767.f;
-    (p == Precision::int8 ? w8.resize(n) : wi16.resize(n));
-    scale.resize(out);
-    for (int r = 0; r < out; ++r) {
-      const float* row = padded.data() + size_t(r) * stride;
-      float m = 0;
-      for (int k = 0; k < stride; ++k) m = std::max(m, std::abs(row[k]));
-      scale[r] = m > 0 ? m / q : 1.f;
-      for (int k = 0; k < stride; ++k) {
-        const long v = std::lrint(std::clamp(row[k] / scale[r], -q, q));
-        if (p == Precision::int8) w8[size_t(r) * stride + k] = int8_t(v);
-        else wi16[size_t(r) * stride + k] = int16_t(v);
+    : in(in_), out(out_), precision(p), scale(size_t(blocks()) * kBlock, 1.f), bias(scale.size(), 0.f) {
+  std::copy_n(b, out, bias.begin());
+  const float q = p == Precision::int8 ? 127.f : p == Precision::int16 ? 32767.f : 0.f;  // 0: not quantised
+  for (int r = 0; r < out && q > 0; ++r) {
+    float m = 0;
+    for (int k = 0; k < in; ++k) m = std::max(m, std::abs(w[size_t(r) * in + k]));
+    scale[r] = m > 0 ? m / q : 1.f;
+  }
+  const size_t n = size_t(blocks()) * kBlock * in;  // [blocks][in][kBlock], zero rows past out
+  if (p == Precision::fp32) w32.resize(n);
+  else if (p == Precision::fp16) w16.resize(n);
+  else if (p == Precision::int16) wi16.resize(n);
+  else w8.resize(n);
+  for (int r = 0; r < out; ++r)
+    for (int k = 0; k < in; ++k) {
+      const float v = w[size_t(r) * in + k];
+      const size_t i = index(r, k);
+      if (p == Precision::fp32) w32[i] = v;
+      else if (p == Precision::fp16) w16[i] = f16_from_f32(v);
+      else {
+        const long iv = std::lrint(std::clamp(v / scale[r], -q, q));
+        if (p == Precision::int8) w8[i] = int8_t(iv);
+        else wi16[i] = int16_t(iv);
       }
     }
-  }
 }
 
 size_t PackedLinear::bytes() const {
-  return w32.size() * 4 + (w16.size() + wi16.size()) * 2 + w8.size() + (scale.size() + bias.size()) * 4;
+  const size_t scales = precision == Precision::int8 || precision == Precision::int16 ? scale.size() : 0;
+  return w32.size() * 4 + (w16.size() + wi16.size()) * 2 + w8.size() + (scales + bias.size()) * 4;
 }
 
 size_t PackedModel::bytes() const {
@@ -143,7 +142,7 @@ PackedModel pack_model(const ModelBundle& model, Precision p) {
   auto make = [&](const NetOffsets& o, int in) {
     PackedNet n;
     n.in = in;
-    n.in_stride = pad(in);
+    n.in_stride = in;
     n.h = H;
     n.layers = c.gru_layers;
     n.fc_in = PackedLinear(w + o.fc_in_w, w + o.fc_in_b, H, in, p);
@@ -172,7 +171,7 @@ NetScratch::NetScratch(const PackedModel& m, int cap) {
   u.assign(B * H, 0.f);
   gi.assign(B * 3 * H, 0.f);
   gh.assign(B * 3 * H, 0.f);
-  scratch.assign(PackedLinear::scratch_floats(std::max({m.enc.in_stride, m.pre.in_stride, pad(int(H))}), cap), 0.f);
+  scratch.assign(PackedLinear::scratch_floats(std::max({m.enc.in, m.pre.in, m.h}), cap), 0.f);
 }
 
 BatchBuffers::BatchBuffers(const PackedModel& m, int cap_, int threads) : cap(cap_), s(m, std::max(cap_, 1)) {
@@ -215,7 +214,7 @@ EncoderBuffers::EncoderBuffers(const PackedModel& m, int cap_) : cap(cap_) {
   p1.assign(cap * H, 0.f);
   gi.assign(cap * 3 * H, 0.f);
   gh.assign(3 * H, 0.f);
-  scratch.assign(PackedLinear::scratch_floats(std::max(m.enc.in_stride, pad(int(H))), cap), 0.f);
+  scratch.assign(PackedLinear::scratch_floats(std::max(m.enc.in, m.h), cap), 0.f);
   h.assign(m.enc.layers, std::vector<float>(H, 0.f));
 }
 

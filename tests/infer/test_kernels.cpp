@@ -1,8 +1,9 @@
 // The run-time dispatched inference kernels (src/infer/kernels.cpp), on every SIMD target
 // this build has and this CPU runs, against a plain double-precision loop over the same
 // stored (quantised) weights: every precision, block shapes and batch sizes, inputs of any
-// width read no further than their row; batched equals solo bitwise within a target; and
-// the whole generator on each target against the training network.
+// width read no further than their row; batched equals solo bitwise within a target, and
+// every target with a fused MulAdd equals every other; the whole generator on each target
+// against the training network.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,7 +33,7 @@ float f32_from_f16(uint16_t h) {
 
 // The stored weight (r, k) as the kernels must see it, scale included.
 double stored(const PackedLinear& L, int r, int k) {
-  const size_t i = size_t(r) * L.stride + k;
+  const size_t i = L.index(r, k);
   switch (L.precision) {
     case Precision::fp32: return L.w32[i];
     case Precision::fp16: return f32_from_f16(L.w16[i]);
@@ -53,7 +54,7 @@ void check_layer(const std::string& target, Precision p, int out, int in, int ba
   std::vector<float> x(size_t(batch) * ldx + 16, std::numeric_limits<float>::quiet_NaN());
   const std::vector<float> xv = rnd(size_t(batch) * in, 3);
   for (int s = 0; s < batch; ++s) std::copy_n(xv.data() + size_t(s) * in, in, x.data() + size_t(s) * ldx);
-  std::vector<float> y(size_t(batch) * ldy, -1.f), solo(out), scratch(PackedLinear::scratch_floats(L.stride, batch));
+  std::vector<float> y(size_t(batch) * ldy, -1.f), solo(out), scratch(PackedLinear::scratch_floats(in, batch));
   L.apply(batch, x.data(), ldx, y.data(), ldy, scratch.data());
   for (int s = 0; s < batch; ++s) {
     L.apply(1, x.data() + size_t(s) * ldx, ldx, solo.data(), out, scratch.data());
@@ -80,9 +81,33 @@ TEST(Kernels, EveryTargetMatchesThePlainLoopForEveryPrecisionAndShape) {
     for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8})
       for (auto [out, in] : {std::pair{768, 256}, std::pair{256, 13}, std::pair{54, 256}, std::pair{37, 54},
                              std::pair{5, 7}, std::pair{19, 24}, std::pair{9, 40}})
-        for (int batch : {1, 2, 3, 4, 7, 16, 21, 37}) check_layer(t, p, out, in, batch);
+        for (int batch : {1, 2, 3, 5, 6, 7, 16, 21, 37}) check_layer(t, p, out, in, batch);
   });
   EXPECT_GE(targets, 1);
+}
+
+// Each row is one FMA chain over k whatever the vector width, so the targets with a fused
+// MulAdd agree bitwise (SSE4 and EMU128 round the product first: checked above only).
+TEST(Kernels, TargetsWithFusedMulAddAgreeBitwise) {
+  const int out = 37, in = 54;
+  const std::vector<float> w = rnd(size_t(out) * in, 5), b = rnd(out, 6), x = rnd(size_t(7) * in, 7);
+  for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8}) {
+    const PackedLinear L(w.data(), b.data(), out, in, p);
+    std::vector<float> scratch(PackedLinear::scratch_floats(in, 7)), first;
+    std::string first_target;
+    int fused = 0;
+    test::ForEachTarget([&](const std::string& t) {
+      if (t == "SSE4" || t == "SSSE3" || t == "EMU128" || t == "SCALAR") return;
+      std::vector<float> y(size_t(7) * out);
+      L.apply(7, x.data(), in, y.data(), out, scratch.data());
+      ++fused;
+      if (first.empty()) first = y, first_target = t;
+      EXPECT_EQ(std::memcmp(y.data(), first.data(), y.size() * 4), 0) << to_string(p) << ": " << t << " vs " << first_target;
+    });
+#if HWY_ARCH_X86
+    if (hwy::SupportedTargets() & HWY_AVX3) EXPECT_GE(fused, 2);  // AVX3 and AVX2 at least
+#endif
+  }
 }
 
 TEST(Kernels, TheDispatchedTargetIsTheBestOneThisCpuRuns) {
