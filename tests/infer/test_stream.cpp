@@ -12,6 +12,7 @@
 #include "motion/genea.hpp"
 #include "motion/rotation.hpp"
 #include "motion/skeleton.hpp"
+#include "support/simd_targets.hpp"
 #include "train/network.hpp"
 #include "transgesture/error.hpp"
 #include "transgesture/transgesture.hpp"
@@ -202,6 +203,41 @@ TEST(Stream, BatchedStepEqualsSoloStreams) {
     EXPECT_TRUE(streams[i].Done());
     EXPECT_EQ(got[i], generate(gen, clips[i]).motion.values) << "stream " << i;
   }
+}
+
+// Batches around the kernels' tile of 6 streams (5 + 3, 6 + 2 and 8), every precision and
+// SIMD target: each stream's frames equal its own offline generation bitwise.
+TEST(Stream, BatchedStepsOfManyStreamsEqualSoloOnEveryPrecisionAndTarget) {
+  std::vector<Audio> clips;
+  for (uint32_t i = 0; i < 8; ++i) clips.push_back(speech(0.25 + 0.02 * i, 10 + i));
+  test::ForEachTarget([&](const std::string&) {
+    for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8}) {
+      GeneratorOptions o;
+      o.precision = p;
+      const Generator gen = detail::Access::make(bundle(48), o);  // 3H = 144: not a multiple of 64 rows
+      std::vector<std::vector<double>> solo;
+      for (const Audio& a : clips) solo.push_back(generate(gen, a).motion.values);
+      for (int cap : {5, 6, 8}) {
+        std::vector<Stream> streams;
+        std::vector<Stream*> ptrs;
+        for (const Audio& a : clips) {
+          streams.push_back(gen.CreateStream());
+          streams.back().AcceptWaveform(16000, a.samples.data(), a.samples.size());
+          streams.back().InputFinished();
+        }
+        for (auto& s : streams) ptrs.push_back(&s);
+        StepBatch ws(gen, cap);
+        while (gen.Step(ptrs, ws) > 0) {
+        }
+        std::vector<double> frame(gen.NumChannels());
+        for (size_t i = 0; i < clips.size(); ++i) {
+          std::vector<double> got;
+          while (streams[i].GetFrames(1, frame.data())) got.insert(got.end(), frame.begin(), frame.end());
+          EXPECT_EQ(got, solo[i]) << to_string(p) << " cap " << cap << " stream " << i;
+        }
+      }
+    }
+  });
 }
 
 TEST(Stream, FramesArriveWithExactlyTheStatedLookahead) {
