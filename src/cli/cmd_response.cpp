@@ -34,7 +34,7 @@ using nlohmann::json;
 
 struct Args {
   std::string model, corpus, json;
-  std::vector<std::string> audio;
+  std::vector<std::string> audio, bvh;
   uint64_t seed = 18;
 };
 
@@ -117,27 +117,31 @@ double beats(const MotionSide& m, double fps, std::vector<double> on) {
   return beat_consistency(m.positions, fps, on, BeatConfig{});
 }
 
-// The measures of one condition over all clips: clip i's motion against its own audio and
-// against clip i+1's (mismatched).
-json measure(const Generator& gen, const MfccConfig& mc, const std::vector<Audio>& clips,
-             const std::vector<std::string>& names) {
+// The measures of one condition over all clips: clip i's motion against its own audio and,
+// mismatched, against every other clip's (their mean: a steadier estimate of the chance level
+// than one partner clip). The motion is the model's, or with `truth` the given ground truth.
+json measure(const Generator* gen, const MfccConfig& mc, const std::vector<Audio>& clips,
+             const std::vector<std::string>& names, const std::vector<Motion>* truth) {
   std::vector<AudioSide> as(clips.size());
   std::vector<MotionSide> ms(clips.size());
   parallel_for(clips.size(), 0, [&](size_t i) {
     as[i] = audio_side(clips[i], mc);
-    ms[i] = motion_side(generate(gen, clips[i], names[i]).motion);
+    ms[i] = motion_side(truth ? (*truth)[i] : generate(*gen, clips[i], names[i]).motion);
   });
-  const double fps = gen.FrameRate();
+  const double fps = truth ? truth->front().FrameRate() : gen->FrameRate();
   json rows = json::array();
   double sums[6] = {0, 0, 0, 0, 0, 0};
+  const double others = double(clips.size() - 1);
   for (size_t i = 0; i < clips.size(); ++i) {
-    const size_t o = (i + 1) % clips.size();
-    const double v[6] = {best_lag(as[i].loudness, ms[i].height, int(1.5 * fps)),
-                         best_lag(as[o].loudness, ms[i].height, int(1.5 * fps)),
-                         best_lag(as[i].syllables, ms[i].speed, int(0.5 * fps)),
-                         best_lag(as[o].syllables, ms[i].speed, int(0.5 * fps)),
-                         beats(ms[i], fps, as[i].onsets),
-                         beats(ms[i], fps, as[o].onsets)};
+    double v[6] = {best_lag(as[i].loudness, ms[i].height, int(1.5 * fps)), 0,
+                   best_lag(as[i].syllables, ms[i].speed, int(0.5 * fps)), 0,
+                   beats(ms[i], fps, as[i].onsets), 0};
+    for (size_t o = 0; o < clips.size(); ++o) {
+      if (o == i) continue;
+      v[1] += best_lag(as[o].loudness, ms[i].height, int(1.5 * fps)) / others;
+      v[3] += best_lag(as[o].syllables, ms[i].speed, int(0.5 * fps)) / others;
+      v[5] += beats(ms[i], fps, as[o].onsets) / others;
+    }
     rows.push_back({{"clip", names[i]}, {"height_own", v[0]}, {"height_mismatched", v[1]}, {"speed_own", v[2]},
                     {"speed_mismatched", v[3]}, {"beats_own", v[4]}, {"beats_shuffled", v[5]}});
     for (int k = 0; k < 6; ++k) sums[k] += v[k] / double(clips.size());
@@ -205,14 +209,18 @@ void print_condition(const char* name, const json& j) {
 
 void run(const Args& a) {
   if (a.audio.size() < 2) fail("response", "needs at least two clips (--audio A.wav B.wav ...) for the mismatched pairs");
+  if (!a.bvh.empty() && a.bvh.size() != a.audio.size()) fail("response", "--bvh needs one BVH per --audio clip");
   const Generator gen = Generator::Load(a.model);
   const MfccConfig mc = load_model(a.model).mfcc;
   std::vector<std::string> names;
   const std::vector<Audio> clips = read_clips(a.audio, names);
-  json out = {{"model", a.model}, {"seed", a.seed}};
-  out["clean"] = measure(gen, mc, clips, names);
+  std::vector<Motion> truth;
+  for (const std::string& p : a.bvh) truth.push_back(read_bvh(p));
+  const std::vector<Motion>* t = truth.empty() ? nullptr : &truth;
+  json out = {{"model", a.model}, {"seed", a.seed}, {"motion", t ? "ground truth (--bvh)" : "model"}};
+  out["clean"] = measure(&gen, mc, clips, names, t);
   print_condition("clean", out["clean"]);
-  out["mic"] = measure(gen, mc, augmented(clips, [&](size_t i) { return draw_mic_augment(mix_seed(a.seed, i)); }, a.seed), names);
+  out["mic"] = measure(&gen, mc, augmented(clips, [&](size_t i) { return draw_mic_augment(mix_seed(a.seed, i)); }, a.seed), names, t);
   print_condition("mic (random effects)", out["mic"]);
   const auto noise10 = [](size_t i) {
     MicAugment m;
@@ -220,7 +228,7 @@ void run(const Args& a) {
     m.snr_db = 10;
     return m;
   };
-  out["noise_10db"] = measure(gen, mc, augmented(clips, noise10, a.seed), names);
+  out["noise_10db"] = measure(&gen, mc, augmented(clips, noise10, a.seed), names, t);
   print_condition("noise at 10 dB SNR", out["noise_10db"]);
   const FrameMatrix real = mfcc_rows(clips, mc);
   out["mfcc_clips"] = mfcc_stats(real);
@@ -250,6 +258,8 @@ cli::Register reg([](CLI::App& app) {
   CLI::App* c = app.add_subcommand("response", "How a model's gestures respond to speech it never trained on (own vs other audio)");
   c->add_option("--model", a->model, "Model file (train's model.safetensors)")->required()->check(CLI::ExistingFile);
   c->add_option("--audio", a->audio, "Two or more speech clips (>= 3 s each)")->required()->check(CLI::ExistingFile);
+  c->add_option("--bvh", a->bvh, "Measure these motions (one per clip, e.g. a corpus's ground truth) instead of the model's")
+      ->check(CLI::ExistingFile);
   c->add_option("--corpus", a->corpus, "A training corpus's wav folder: compare its MFCC distribution with the clips'")
       ->check(CLI::ExistingDirectory);
   c->add_option("--seed", a->seed, "Seed of the test-time microphone effects")->capture_default_str();
