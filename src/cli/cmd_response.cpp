@@ -36,6 +36,7 @@ struct Args {
   std::string model, corpus, json;
   std::vector<std::string> audio, bvh;
   uint64_t seed = 18;
+  double segment = 0;  // cut each clip (and its --bvh motion) into pieces of this many seconds
 };
 
 // Mean over a centred window of w frames.
@@ -199,6 +200,32 @@ std::vector<Audio> augmented(const std::vector<Audio>& clips, const std::functio
   return out;
 }
 
+// Clips (and their motions, when given) cut into whole pieces of `seconds`; the tail is dropped.
+void cut_segments(double seconds, std::vector<Audio>& clips, std::vector<std::string>& names, std::vector<Motion>& truth) {
+  std::vector<Audio> c;
+  std::vector<std::string> n;
+  std::vector<Motion> t;
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const size_t len = size_t(seconds * clips[i].sample_rate);
+    for (size_t k = 0; (k + 1) * len <= clips[i].samples.size(); ++k) {
+      Audio a{clips[i].sample_rate, {clips[i].samples.begin() + long(k * len), clips[i].samples.begin() + long((k + 1) * len)}};
+      if (!truth.empty()) {
+        const Motion& m = truth[i];
+        const int nf = int(seconds * m.FrameRate()), first = int(k) * nf, nc = m.skeleton.NumChannels();
+        if (first + nf > m.num_frames) break;
+        Motion piece = m;
+        piece.num_frames = nf;
+        piece.values.assign(m.values.begin() + long(first) * nc, m.values.begin() + long(first + nf) * nc);
+        t.push_back(std::move(piece));
+      }
+      c.push_back(std::move(a));
+      n.push_back(names[i] + "@" + std::to_string(k));
+    }
+  }
+  if (c.size() < 2) fail("response", "--segment leaves fewer than two pieces");
+  clips = std::move(c), names = std::move(n), truth = std::move(t);
+}
+
 void print_condition(const char* name, const json& j) {
   const json& m = j.at("mean");
   std::printf("%-22s height own %.2f / other %.2f   speed own %.2f / other %.2f   beats own %.3f / shuffled %.3f\n",
@@ -208,14 +235,15 @@ void print_condition(const char* name, const json& j) {
 }
 
 void run(const Args& a) {
-  if (a.audio.size() < 2) fail("response", "needs at least two clips (--audio A.wav B.wav ...) for the mismatched pairs");
+  if (a.audio.size() < 2 && a.segment <= 0) fail("response", "needs at least two clips (--audio A.wav B.wav ...) for the mismatched pairs");
   if (!a.bvh.empty() && a.bvh.size() != a.audio.size()) fail("response", "--bvh needs one BVH per --audio clip");
   const Generator gen = Generator::Load(a.model);
   const MfccConfig mc = load_model(a.model).mfcc;
   std::vector<std::string> names;
-  const std::vector<Audio> clips = read_clips(a.audio, names);
+  std::vector<Audio> clips = read_clips(a.audio, names);
   std::vector<Motion> truth;
   for (const std::string& p : a.bvh) truth.push_back(read_bvh(p));
+  if (a.segment > 0) cut_segments(a.segment, clips, names, truth);
   const std::vector<Motion>* t = truth.empty() ? nullptr : &truth;
   json out = {{"model", a.model}, {"seed", a.seed}, {"motion", t ? "ground truth (--bvh)" : "model"}};
   out["clean"] = measure(&gen, mc, clips, names, t);
@@ -262,6 +290,8 @@ cli::Register reg([](CLI::App& app) {
       ->check(CLI::ExistingFile);
   c->add_option("--corpus", a->corpus, "A training corpus's wav folder: compare its MFCC distribution with the clips'")
       ->check(CLI::ExistingDirectory);
+  c->add_option("--segment", a->segment, "Cut each clip (and --bvh motion) into pieces of this many seconds (>= 3)")
+      ->check(CLI::Range(3.0, 1e6));
   c->add_option("--seed", a->seed, "Seed of the test-time microphone effects")->capture_default_str();
   c->add_option("--json", a->json, "Write every number to this JSON file");
   c->callback([a] { run(*a); });
