@@ -41,7 +41,9 @@ struct DemoConfig {
 };
 
 // Held-out speech for `response`: voices and sentences the corpus never uses (its espeak-ng
-// voices, with --voices flite,espeak, are en-us+m3, en-us+f2, en+m1 and en+f4; its sentences come from a small lexicon).
+// voices, with --voices flite,espeak, are en-us+m3, en-us+f2, en+m1 and en+f4; its sentences
+// come from a small lexicon). 12 clips of 6-11 s, so that the mean over the mismatched pairs is
+// a steady chance level; scripts/real-speech speaks the same ones.
 struct HeldOut {
   const char *voice, *speed, *text;
 };
@@ -53,7 +55,22 @@ constexpr HeldOut kHeldOut[] = {
     {"en-us+m1", "130", "Please remember to close the windows before you leave. The forecast says there will be "
                         "a storm tonight, with strong winds."},
     {"en-gb+f5", "165", "My grandfather built this table himself, forty years ago. It is heavy, a little "
-                        "crooked, and absolutely perfect."}};
+                        "crooked, and absolutely perfect."},
+    {"en+m2", "160", "So here is the plan. First we find the key. Then, and only then, we open the door. "
+                     "Nobody touches anything else."},
+    {"en-us+f1", "175", "I love the smell of fresh bread in the morning. My neighbour bakes every Sunday, and "
+                        "she always brings us a loaf."},
+    {"en-gb+m6", "140", "The committee met on Tuesday. After a long discussion, they decided to postpone the "
+                        "vote until next spring."},
+    {"en-us+f5", "155", "Wait. Did you hear that? Something fell in the kitchen. I think the cat is on the shelf again."},
+    {"en-sc+m4", "150", "Mountains look close on a clear day, but the walk takes hours. Bring water, a map, and a "
+                        "warm jacket."},
+    {"en+f1", "170", "Numbers can be beautiful. One, two, three, five, eight, thirteen. Each one is the sum of "
+                     "the two before it."},
+    {"en-us+m7", "145", "Last summer we drove along the coast for two weeks. We slept in small towns and ate "
+                        "fish every single night."},
+    {"en-gb-x-rp+f3", "160", "Could you speak a little louder, please? The microphone is not working, and the "
+                             "people at the back cannot hear you."}};
 
 int run(const std::vector<std::string>& args) {
   std::vector<char*> argv;

@@ -159,6 +159,21 @@ void check_fgd_and_beat_consistency_against_baselines() {
   EXPECT_EQ(row["mean pose"]["beat_consistency"].get<double>(), 0.0);
 }
 
+// Issue 18's real-speech specificity on the 12 held-out espeak-ng clips (clean): the hand
+// height follows the clip's own loudness more than the other clips' (their mean, the chance
+// level) by 0.1. Measured: the demo model 0.56 / 0.32, the pulse-corpus model 0.72 / 0.32; a
+// model trained with every take's audio moved to another take 0.26 / 0.23, which fails. The
+// wrist speed's specificity is not checked: no demo-sized model has it yet (README).
+void check_heldout_speech_height_follows_its_own_loudness() {
+  const fs::path p = demo_dir() / "response.json";
+  ASSERT_TRUE(fs::exists(p)) << "no response.json: the demo's held-out speech needs espeak-ng (scripts/setup)";
+  const nlohmann::json m = nlohmann::json::parse(read_file(p))["clean"]["mean"];
+  const double own = m["height_own"], other = m["height_mismatched"];
+  ::testing::Test::RecordProperty("heldout_height_own", std::to_string(own));
+  ::testing::Test::RecordProperty("heldout_height_mismatched", std::to_string(other));
+  EXPECT_GT(own, other + 0.1) << "held-out espeak-ng speech: the hand height should follow the clip's own loudness";
+}
+
 // The demo numbers its steps "[k/n]": with --no-render the count must leave out the renders.
 void check_step_counter_counts_the_steps_run() {
   std::istringstream log(read_file(demo_dir().string() + ".log"));
@@ -185,4 +200,5 @@ TEST(Quality, DemoLearnsTheTask) {
   check_arm_motion_follows_audio_energy();
   check_step_counter_counts_the_steps_run();
   check_fgd_and_beat_consistency_against_baselines();
+  check_heldout_speech_height_follows_its_own_loudness();
 }
