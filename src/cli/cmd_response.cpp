@@ -34,8 +34,9 @@ using nlohmann::json;
 
 struct Args {
   std::string model, corpus, json;
-  std::vector<std::string> audio;
+  std::vector<std::string> audio, bvh;
   uint64_t seed = 18;
+  double segment = 0;  // cut each clip (and its --bvh motion) into pieces of this many seconds
 };
 
 // Mean over a centred window of w frames.
@@ -117,27 +118,31 @@ double beats(const MotionSide& m, double fps, std::vector<double> on) {
   return beat_consistency(m.positions, fps, on, BeatConfig{});
 }
 
-// The measures of one condition over all clips: clip i's motion against its own audio and
-// against clip i+1's (mismatched).
-json measure(const Generator& gen, const MfccConfig& mc, const std::vector<Audio>& clips,
-             const std::vector<std::string>& names) {
+// The measures of one condition over all clips: clip i's motion against its own audio and,
+// mismatched, against every other clip's (their mean: a steadier estimate of the chance level
+// than one partner clip). The motion is the model's, or with `truth` the given ground truth.
+json measure(const Generator* gen, const MfccConfig& mc, const std::vector<Audio>& clips,
+             const std::vector<std::string>& names, const std::vector<Motion>* truth) {
   std::vector<AudioSide> as(clips.size());
   std::vector<MotionSide> ms(clips.size());
   parallel_for(clips.size(), 0, [&](size_t i) {
     as[i] = audio_side(clips[i], mc);
-    ms[i] = motion_side(generate(gen, clips[i], names[i]).motion);
+    ms[i] = motion_side(truth ? (*truth)[i] : generate(*gen, clips[i], names[i]).motion);
   });
-  const double fps = gen.FrameRate();
+  const double fps = truth ? truth->front().FrameRate() : gen->FrameRate();
   json rows = json::array();
   double sums[6] = {0, 0, 0, 0, 0, 0};
+  const double others = double(clips.size() - 1);
   for (size_t i = 0; i < clips.size(); ++i) {
-    const size_t o = (i + 1) % clips.size();
-    const double v[6] = {best_lag(as[i].loudness, ms[i].height, int(1.5 * fps)),
-                         best_lag(as[o].loudness, ms[i].height, int(1.5 * fps)),
-                         best_lag(as[i].syllables, ms[i].speed, int(0.5 * fps)),
-                         best_lag(as[o].syllables, ms[i].speed, int(0.5 * fps)),
-                         beats(ms[i], fps, as[i].onsets),
-                         beats(ms[i], fps, as[o].onsets)};
+    double v[6] = {best_lag(as[i].loudness, ms[i].height, int(1.5 * fps)), 0,
+                   best_lag(as[i].syllables, ms[i].speed, int(0.5 * fps)), 0,
+                   beats(ms[i], fps, as[i].onsets), 0};
+    for (size_t o = 0; o < clips.size(); ++o) {
+      if (o == i) continue;
+      v[1] += best_lag(as[o].loudness, ms[i].height, int(1.5 * fps)) / others;
+      v[3] += best_lag(as[o].syllables, ms[i].speed, int(0.5 * fps)) / others;
+      v[5] += beats(ms[i], fps, as[o].onsets) / others;
+    }
     rows.push_back({{"clip", names[i]}, {"height_own", v[0]}, {"height_mismatched", v[1]}, {"speed_own", v[2]},
                     {"speed_mismatched", v[3]}, {"beats_own", v[4]}, {"beats_shuffled", v[5]}});
     for (int k = 0; k < 6; ++k) sums[k] += v[k] / double(clips.size());
@@ -195,6 +200,32 @@ std::vector<Audio> augmented(const std::vector<Audio>& clips, const std::functio
   return out;
 }
 
+// Clips (and their motions, when given) cut into whole pieces of `seconds`; the tail is dropped.
+void cut_segments(double seconds, std::vector<Audio>& clips, std::vector<std::string>& names, std::vector<Motion>& truth) {
+  std::vector<Audio> c;
+  std::vector<std::string> n;
+  std::vector<Motion> t;
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const size_t len = size_t(seconds * clips[i].sample_rate);
+    for (size_t k = 0; (k + 1) * len <= clips[i].samples.size(); ++k) {
+      Audio a{clips[i].sample_rate, {clips[i].samples.begin() + long(k * len), clips[i].samples.begin() + long((k + 1) * len)}};
+      if (!truth.empty()) {
+        const Motion& m = truth[i];
+        const int nf = int(seconds * m.FrameRate()), first = int(k) * nf, nc = m.skeleton.NumChannels();
+        if (first + nf > m.num_frames) break;
+        Motion piece = m;
+        piece.num_frames = nf;
+        piece.values.assign(m.values.begin() + long(first) * nc, m.values.begin() + long(first + nf) * nc);
+        t.push_back(std::move(piece));
+      }
+      c.push_back(std::move(a));
+      n.push_back(names[i] + "@" + std::to_string(k));
+    }
+  }
+  if (c.size() < 2) fail("response", "--segment leaves fewer than two pieces");
+  clips = std::move(c), names = std::move(n), truth = std::move(t);
+}
+
 void print_condition(const char* name, const json& j) {
   const json& m = j.at("mean");
   std::printf("%-22s height own %.2f / other %.2f   speed own %.2f / other %.2f   beats own %.3f / shuffled %.3f\n",
@@ -204,15 +235,20 @@ void print_condition(const char* name, const json& j) {
 }
 
 void run(const Args& a) {
-  if (a.audio.size() < 2) fail("response", "needs at least two clips (--audio A.wav B.wav ...) for the mismatched pairs");
+  if (a.audio.size() < 2 && a.segment <= 0) fail("response", "needs at least two clips (--audio A.wav B.wav ...) for the mismatched pairs");
+  if (!a.bvh.empty() && a.bvh.size() != a.audio.size()) fail("response", "--bvh needs one BVH per --audio clip");
   const Generator gen = Generator::Load(a.model);
   const MfccConfig mc = load_model(a.model).mfcc;
   std::vector<std::string> names;
-  const std::vector<Audio> clips = read_clips(a.audio, names);
-  json out = {{"model", a.model}, {"seed", a.seed}};
-  out["clean"] = measure(gen, mc, clips, names);
+  std::vector<Audio> clips = read_clips(a.audio, names);
+  std::vector<Motion> truth;
+  for (const std::string& p : a.bvh) truth.push_back(read_bvh(p));
+  if (a.segment > 0) cut_segments(a.segment, clips, names, truth);
+  const std::vector<Motion>* t = truth.empty() ? nullptr : &truth;
+  json out = {{"model", a.model}, {"seed", a.seed}, {"motion", t ? "ground truth (--bvh)" : "model"}};
+  out["clean"] = measure(&gen, mc, clips, names, t);
   print_condition("clean", out["clean"]);
-  out["mic"] = measure(gen, mc, augmented(clips, [&](size_t i) { return draw_mic_augment(mix_seed(a.seed, i)); }, a.seed), names);
+  out["mic"] = measure(&gen, mc, augmented(clips, [&](size_t i) { return draw_mic_augment(mix_seed(a.seed, i)); }, a.seed), names, t);
   print_condition("mic (random effects)", out["mic"]);
   const auto noise10 = [](size_t i) {
     MicAugment m;
@@ -220,7 +256,7 @@ void run(const Args& a) {
     m.snr_db = 10;
     return m;
   };
-  out["noise_10db"] = measure(gen, mc, augmented(clips, noise10, a.seed), names);
+  out["noise_10db"] = measure(&gen, mc, augmented(clips, noise10, a.seed), names, t);
   print_condition("noise at 10 dB SNR", out["noise_10db"]);
   const FrameMatrix real = mfcc_rows(clips, mc);
   out["mfcc_clips"] = mfcc_stats(real);
@@ -250,8 +286,12 @@ cli::Register reg([](CLI::App& app) {
   CLI::App* c = app.add_subcommand("response", "How a model's gestures respond to speech it never trained on (own vs other audio)");
   c->add_option("--model", a->model, "Model file (train's model.safetensors)")->required()->check(CLI::ExistingFile);
   c->add_option("--audio", a->audio, "Two or more speech clips (>= 3 s each)")->required()->check(CLI::ExistingFile);
+  c->add_option("--bvh", a->bvh, "Measure these motions (one per clip, e.g. a corpus's ground truth) instead of the model's")
+      ->check(CLI::ExistingFile);
   c->add_option("--corpus", a->corpus, "A training corpus's wav folder: compare its MFCC distribution with the clips'")
       ->check(CLI::ExistingDirectory);
+  c->add_option("--segment", a->segment, "Cut each clip (and --bvh motion) into pieces of this many seconds (>= 3)")
+      ->check(CLI::Range(3.0, 1e6));
   c->add_option("--seed", a->seed, "Seed of the test-time microphone effects")->capture_default_str();
   c->add_option("--json", a->json, "Write every number to this JSON file");
   c->callback([a] { run(*a); });
