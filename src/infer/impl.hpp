@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <vector>
 
 #include "model/model_file.hpp"
@@ -17,6 +18,22 @@ namespace transgesture::detail {
 // Packed weights are stored in blocks of kBlock rows (the last padded with zero rows).
 constexpr int kBlock = 16;
 
+// Storage on 64-byte boundaries: the kernels' 64-byte weight loads then never straddle two
+// cache lines (malloc's 16-byte alignment made some layers stream ~1.5x slower).
+template <class T>
+struct CacheAligned {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  CacheAligned() = default;
+  template <class U>
+  CacheAligned(const CacheAligned<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, size_t) { ::operator delete(p, kAlign); }
+  friend bool operator==(CacheAligned, CacheAligned) { return true; }
+};
+template <class T>
+using AlignedVector = std::vector<T, CacheAligned<T>>;
+
 // y[b, r] = dot(W[r], x[b]) + bias[r]: one chain of FMAs over k in order per row (kernels.cpp
 // says exactly), the same whatever the batch, so batched and solo steps agree bitwise.
 // W is stored as fp32, fp16, int16 or int8 (with a per-row scale), in blocks [in][kBlock]:
@@ -25,10 +42,11 @@ constexpr int kBlock = 16;
 struct PackedLinear {
   int in = 0, out = 0;
   Precision precision = Precision::fp32;
-  std::vector<float> w32, scale, bias;
-  std::vector<uint16_t> w16;
-  std::vector<int16_t> wi16;
-  std::vector<int8_t> w8;
+  AlignedVector<float> w32;
+  std::vector<float> scale, bias;
+  AlignedVector<uint16_t> w16;
+  AlignedVector<int16_t> wi16;
+  AlignedVector<int8_t> w8;
   PackedLinear() = default;
   PackedLinear(const float* w, const float* b, int out, int in, Precision p);
   int blocks() const { return (out + kBlock - 1) / kBlock; }
@@ -92,6 +110,7 @@ class RowSplit {
  public:
   RowSplit(const PackedModel& m, int cap);  // products of up to `cap` rows of input
   void apply(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch);
+  uint64_t taken_back() const { return worker_.taken_back(); }  // products the caller ran whole
 
  private:
   static void run(void* self);

@@ -17,6 +17,7 @@
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "infer/kernels.cpp"
 #include <hwy/foreach_target.h>  // re-includes this file once per target
+#include <hwy/cache_control.h>
 #include <hwy/highway.h>
 
 #include <algorithm>
@@ -63,6 +64,12 @@ HWY_INLINE void finish(const PackedLinear& L, int r, VF acc, float* y) {
 #define TG_V4(X) X(0) X(1) X(2) X(3)
 #define TG_S6(X) X(0) X(1) X(2) X(3) X(4) X(5)
 
+// Software prefetch kAhead steps of k ahead in each row vector's stream (one cache line per
+// kLineK steps): the hardware prefetcher ramps up late on a product's many short streams.
+constexpr int kAhead = 8;
+template <class W>
+constexpr int kLineK = 64 / int(kBlock * sizeof(W)) > 0 ? 64 / int(kBlock * sizeof(W)) : 1;
+
 // One stream, R (<= 8) row vectors from row r0: R independent chains hide the FMA latency.
 template <int R, class W>
 HWY_INLINE void solo_rows(const PackedLinear& L, const W* w, int r0, const float* x, float* y) {
@@ -70,15 +77,18 @@ HWY_INLINE void solo_rows(const PackedLinear& L, const W* w, int r0, const float
   const int N = int(hn::Lanes(d)), in = L.in;
 #define TG_Z(i) const W* p##i = w + at(in, 0, r0 + (i < R ? i : 0) * N); VF a##i = hn::Zero(d);
 #define TG_F(i) if constexpr (i < R) a##i = hn::MulAdd(load_w(d, p##i + size_t(k) * kBlock), xk, a##i);
+#define TG_PF(i) if constexpr (i < R) hwy::Prefetch(p##i + size_t(k + kAhead) * kBlock);
 #define TG_Y(i) if constexpr (i < R) finish(L, r0 + i * N, a##i, y);
   TG_V8(TG_Z)
   for (int k = 0; k < in; ++k) {
     const VF xk = hn::Set(d, x[k]);
+    if (k % kLineK<W> == 0) { TG_V8(TG_PF) }
     TG_V8(TG_F)
   }
   TG_V8(TG_Y)
 #undef TG_Z
 #undef TG_F
+#undef TG_PF
 #undef TG_Y
 }
 
