@@ -138,7 +138,8 @@ struct FrameTimes {
 
 // One stream stepped frame by frame through its own path (Stream::Decode's: on 1 or 2
 // threads), each step timed: wall, the caller's thread CPU, the process CPU (with a worker).
-// rows: one thread plus a RowSplit (every product shared by rows, as generate's two threads).
+// rows: one thread plus a RowSplit (every product shared by rows with a worker: the alternative to
+// the encoder thread, slower for one stream).
 FrameTimes time_frames(const Options& o, const Generator& gen, const Audio& a, int threads, double* mfcc_us,
                        bool rows = false) {
   Stream s = gen.CreateStream(StreamOptions{-1, threads});
@@ -201,7 +202,8 @@ void per_frame(const Options& o, const Generator& gen, const Audio& a) {
                   "CPU time per frame %.1f us this thread, %.1f us the process; worker ran %.0f%% of encoder steps\n",
                   o.quant.c_str(), threads, threads > 1 ? "s" : "", t.median, t.p99, t.thread_cpu, t.process_cpu,
                   100 * t.worker_share), ++threads;
-    std::printf("stream (%s, 2 threads, rows shared as in generate): %.1f us/frame median; CPU %.1f us this thread, "
+    std::printf("stream (%s, 2 threads) / matvec_floor on 2 threads: %.2fx\n", o.quant.c_str(), t2.median / mv2);
+    std::printf("stream (%s, 2 threads, every product shared by rows): %.1f us/frame median; CPU %.1f us this thread, "
                 "%.1f us the process\n", o.quant.c_str(), tr.median, tr.thread_cpu, tr.process_cpu);
     std::printf("MFCC %.1f us/frame; weights %.2f MB\n", mfcc_us, gen.WeightBytes() / 1e6);
   }
@@ -223,7 +225,7 @@ void generate_60s(const Options& o, const Generator& gen, const Audio& a) {
   const Generated g = generate(gen, a);
   const double batched = secs(t1);
   t1 = Clock::now();
-  const Generated g2 = generate(gen, a, "bench", StreamOptions{-1, 2});  // products shared by rows
+  const Generated g2 = generate(gen, a, "bench", StreamOptions{-1, 2});  // the encoder a batch ahead on a worker
   const double two = secs(t1);
   t1 = Clock::now();
   Stream st = gen.CreateStream();

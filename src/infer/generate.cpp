@@ -1,7 +1,8 @@
 // Offline generation = a Stream fed the whole clip and run to the end (one code path), except
 // that the audio encoder runs over up to 256 frames at once (matrix products, not one
 // matrix-vector product per frame); only the prediction and joint networks step per frame.
-// With two threads, every product is shared by rows (RowSplit): the same frames, bitwise.
+// With two threads, a worker encodes each batch while the caller steps the one before (the
+// encoder's state goes on from batch to batch on the worker): the same frames, bitwise.
 #include "transgesture/transgesture.hpp"
 
 #include <algorithm>
@@ -23,18 +24,46 @@ namespace transgesture {
 
 namespace detail {
 
+namespace {
+
+// x [T, in_stride] <- frames first .. first + T - 1 of s, standardised as the streaming step's
+// gather does.
+void gather(const GeneratorImpl& g, const StreamBuffers& sb, int64_t first, int T, float* x) {
+  for (int t = 0; t < T; ++t) {
+    const float* f = sb.mfcc.Frame(first + t);
+    float* xt = x + size_t(t) * g.packed.enc.in_stride;
+    for (int c = 0; c < g.in; ++c) xt[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
+  }
+}
+
+}  // namespace
+
+// StreamOptions::threads = 2: the encoder one batch ahead, on its own thread (only the
+// prediction and joint networks step per frame, so they and the encoder take about as long).
+struct EncodeAhead {
+  EncodeAhead(const PackedModel& m, int cap)
+      : eb(m, cap), x(size_t(cap) * m.enc.in_stride, 0.f), e{std::vector<float>(size_t(cap) * m.h),
+                                                             std::vector<float>(size_t(cap) * m.h)} {}
+  static void run(void* self) {
+    auto& a = *static_cast<EncodeAhead*>(self);
+    encode_frames(*a.model, a.eb, a.coming, a.x.data(), a.e[1].data());
+  }
+  EncoderBuffers eb;           // the worker's (its GRU state goes on from batch to batch)
+  std::vector<float> x, e[2];  // [cap, in_stride] being encoded; [cap, H] ready, being encoded
+  const PackedModel* model = nullptr;
+  int ready = 0, coming = 0;   // frames in e[0] (the next to step), frames being encoded
+  SpinWorker worker;           // last: joined before the rest goes
+};
+
 void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b) {
   StreamBuffers& sb = *s.buf_;
-  const int H = g.packed.h, xs = g.packed.enc.in_stride;
-  std::vector<float> x(size_t(eb.cap) * xs, 0.f), e(size_t(eb.cap) * H);  // [cap, in_stride], [cap, H]
+  const int H = g.packed.h;
+  std::vector<float> x(size_t(eb.cap) * g.packed.enc.in_stride, 0.f);  // [cap, in_stride]
+  std::vector<float> e(size_t(eb.cap) * H);                             // [cap, H]
   Stream* self = &s;
   while (s.PendingSteps() > 0) {
     const int T = int(std::min<int64_t>(eb.cap, s.PendingSteps()));
-    for (int t = 0; t < T; ++t) {  // standardised as the streaming step's gather does
-      const float* f = sb.mfcc.Frame(sb.next_input + t);
-      float* xt = x.data() + size_t(t) * xs;
-      for (int c = 0; c < g.in; ++c) xt[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
-    }
+    gather(g, sb, sb.next_input, T, x.data());
     encode_frames(g.packed, eb, T, x.data(), e.data(), b.rows);
     for (int t = 0; t < T; ++t) {
       b.e_enc_given = e.data() + size_t(t) * H;
@@ -43,6 +72,30 @@ void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& e
     b.e_enc_given = nullptr;
   }
   step(g, {&self, 1}, b);  // nothing pending: flushes the smoothing once the input is finished
+}
+
+void Access::decode_ahead(const GeneratorImpl& g, Stream& s, EncodeAhead& a, BatchBuffers& b) {
+  StreamBuffers& sb = *s.buf_;
+  Stream* self = &s;
+  a.model = &g.packed;
+  for (;;) {
+    // Frames in e[0] wait for the next batch to come in (unless the input is finished).
+    a.coming = int(std::min<int64_t>(a.eb.cap, s.PendingSteps() - a.ready));
+    if (a.coming == 0 && (!sb.mfcc.IsFinished() || a.ready == 0)) break;
+    if (a.coming > 0) {
+      gather(g, sb, sb.next_input + a.ready, a.coming, a.x.data());
+      a.worker.post(EncodeAhead::run, &a);
+    }
+    for (int t = 0; t < a.ready; ++t) {
+      b.e_enc_given = a.e[0].data() + size_t(t) * g.packed.h;
+      step(g, {&self, 1}, b);
+    }
+    b.e_enc_given = nullptr;
+    if (a.coming > 0) a.worker.wait();  // rethrows what the encoder threw
+    std::swap(a.e[0], a.e[1]);
+    a.ready = a.coming;
+  }
+  if (s.PendingSteps() == 0) step(g, {&self, 1}, b);  // flushes the smoothing once the input is finished
 }
 
 }  // namespace detail
@@ -76,24 +129,31 @@ Generated generate(const Generator& gen, const Audio& audio, const std::string& 
   Stream s = gen.CreateStream(one);
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
   constexpr int kFrames = 256;  // the encoder's batch
-  detail::EncoderBuffers eb(impl.packed, kFrames);
+  std::unique_ptr<detail::EncodeAhead> ahead;
+  if (options.threads == 2) ahead = std::make_unique<detail::EncodeAhead>(impl.packed, kFrames);
+  detail::EncoderBuffers eb(impl.packed, ahead ? 1 : kFrames);  // one thread's
   detail::BatchBuffers b(impl.packed, 1);
-  std::unique_ptr<detail::RowSplit> rows;
-  if (options.threads == 2) b.rows = (rows = std::make_unique<detail::RowSplit>(impl.packed, kFrames)).get();
+  auto decode = [&] {
+    if (ahead) detail::Access::decode_ahead(impl, s, *ahead, b);
+    else detail::Access::decode_batched(impl, s, eb, b);
+  };
   Generated g;
   g.motion.skeleton = gen.GetSkeleton();
   g.motion.frame_time = 1.0 / gen.FrameRate();
   const int c = gen.NumChannels(), d = gen.OutputDim();
+  const size_t frames = size_t(double(audio.samples.size()) / std::max(1, audio.sample_rate) * gen.FrameRate()) + 2;
+  g.motion.values.reserve(frames * c);  // about the clip's frames: no regrowth in drain()
+  g.raw.reserve(frames * d);
   // Chunks of 8 s keep the feature buffer small on long clips; 240 frames make the encoder's
   // products matrix products.
   const size_t chunk = size_t(std::max(1, audio.sample_rate)) * 8;
   for (size_t i = 0; i < audio.samples.size(); i += chunk) {
     s.AcceptWaveform(audio.sample_rate, audio.samples.data() + i, std::min(chunk, audio.samples.size() - i));
-    detail::Access::decode_batched(impl, s, eb, b);
+    decode();
     drain(s, c, d, g.motion.values, g.raw);
   }
   s.InputFinished();
-  detail::Access::decode_batched(impl, s, eb, b);
+  decode();
   drain(s, c, d, g.motion.values, g.raw);
   g.motion.num_frames = int(g.raw.size() / size_t(d));
   if (g.motion.num_frames == 0) fail(name, "audio too short for one frame");

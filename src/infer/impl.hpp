@@ -1,6 +1,7 @@
 // Internals of the inference library: the packed network (kernels.cpp), the per-session and
 // per-batch buffers (stream.cpp), and Access, the library's own way to a Generator's model.
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <new>
@@ -93,19 +94,25 @@ struct NetScratch {
 struct BatchBuffers;
 // StreamOptions::threads = 2: the audio encoder's step runs on a worker thread (created with
 // the stream) while the caller runs the prediction network; they join for the joint network.
+// The caller also has the joint network and the frame's post-processing, so the worker first
+// takes rows [split, 3H) (the n gate's) of the prediction net's last recurrent product, whh h,
+// which needs only the previous state: the two threads then have about as much work each.
 struct EncoderThread {
-  explicit EncoderThread(const PackedModel& m) : s(m, 1) {}
-  NetScratch s;               // the worker's own
-  const PackedNet* net = nullptr;
-  BatchBuffers* b = nullptr;  // the job: net over b's x_enc, h_enc -> e_enc
-  int batch = 0;
+  explicit EncoderThread(const PackedModel& m);
+  NetScratch s;               // the worker's own (one stream)
+  const PackedModel* model = nullptr;
+  BatchBuffers* b = nullptr;  // the job: the encoder over b's x_enc, h_enc -> e_enc
+  int split = 0;              // first row of the prediction net's last whh the worker computes
+  AlignedVector<float> gh_pre;  // [3H]: that product (rows [0, split) written by the caller)
+  std::atomic<bool> gh_ready{false};  // the worker's rows are in gh_pre
   SpinWorker worker;          // last: joined before the rest goes
 };
 
 // Two threads share each product of a step by rows: a persistent worker takes rows
 // [split, out), the caller [0, split), with one hand-off per product and no system call.
-// Rows are computed as in one thread, so results are bitwise the same (offline generate()
-// with StreamOptions::threads = 2: each core then streams half of every layer's weights).
+// Rows are computed as in one thread, so results are bitwise the same. Each core then streams
+// half of every layer, but the hand-offs cost more than that gains: a stream uses its encoder
+// thread and generate() its encoder a batch ahead (EncodeAhead) instead; benchmarks compare.
 class RowSplit {
  public:
   RowSplit(const PackedModel& m, int cap);  // products of up to `cap` rows of input
@@ -194,6 +201,8 @@ struct StreamBuffers {
   FrameQueue queue;
 };
 
+struct EncodeAhead;  // generate.cpp
+
 // For tests and benchmarks: a Generator from a model in memory, and read access
 // to what it was built from.
 struct Access {
@@ -206,6 +215,9 @@ struct Access {
   static BatchBuffers& solo(Stream& s) { return *s.solo_; }
   // Offline: steps every pending frame of `s`, the encoder batched over them (generate.cpp).
   static void decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b);
+  // The same on two threads: the worker encodes the frames that came in while the caller
+  // steps the frames encoded before (generate.cpp).
+  static void decode_ahead(const GeneratorImpl& g, Stream& s, EncodeAhead& ea, BatchBuffers& b);
 };
 
 }  // namespace transgesture::detail

@@ -52,8 +52,16 @@ void product(RowSplit* rows, const PackedLinear& L, int B, const float* x, int l
   else L.apply(B, x, ldx, y, ldy, sc);
 }
 
+// The last layer's whh h of one stream, its rows [t.split, 3H) taken from the worker's job.
+const float* last_whh(EncoderThread& t, const PackedLinear& whh, const float* h, float* sc) {
+  whh.apply_rows(0, t.split, 1, h, whh.in, t.gh_pre.data(), whh.out, sc);
+  if (!t.gh_ready.load(std::memory_order_acquire)) t.worker.wait();  // not started or not there yet
+  return t.gh_pre.data();
+}
+
+// ahead: the prediction net on one stream beside its EncoderThread (see there).
 void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vector<std::vector<float>>& hs,
-              float* e, RowSplit* rows = nullptr) {
+              float* e, RowSplit* rows = nullptr, EncoderThread* ahead = nullptr) {
   const int H = n.h;
   float* sc = b.scratch.data();
   product(rows, n.fc_in, B, x, n.in_stride, b.a.data(), H, sc);
@@ -61,8 +69,10 @@ void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vec
   const float* in = b.u.data();
   for (int l = 0; l < n.layers; ++l) {
     product(rows, n.wih[l], B, in, H, b.gi.data(), 3 * H, sc);
-    product(rows, n.whh[l], B, hs[l].data(), H, b.gh.data(), 3 * H, sc);
-    gru_cell(B, H, b.gi.data(), b.gh.data(), hs[l].data());
+    const float* gh = b.gh.data();
+    if (ahead && l == n.layers - 1) gh = last_whh(*ahead, n.whh[l], hs[l].data(), sc);
+    else product(rows, n.whh[l], B, hs[l].data(), H, b.gh.data(), 3 * H, sc);
+    gru_cell(B, H, b.gi.data(), gh, hs[l].data());
     in = hs[l].data();
   }
   layernorm(B, H, in, n.ln_gru_g.data(), n.ln_gru_b.data(), b.u.data());
@@ -72,7 +82,11 @@ void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vec
 
 void encoder_job(void* p) {
   auto& t = *static_cast<EncoderThread*>(p);
-  net_step(*t.net, t.s, t.batch, t.b->x_enc.data(), t.b->h_enc, t.b->e_enc.data());
+  const PackedLinear& whh = t.model->pre.whh.back();
+  const float* h = t.b->h_pre.back().data();
+  if (t.split < whh.out) whh.apply_rows(t.split, whh.out, 1, h, whh.in, t.gh_pre.data(), whh.out, t.s.scratch.data());
+  t.gh_ready.store(true, std::memory_order_release);
+  net_step(t.model->enc, t.s, 1, t.b->x_enc.data(), t.b->h_enc, t.b->e_enc.data());
 }
 
 }  // namespace
@@ -195,17 +209,23 @@ BatchBuffers::BatchBuffers(const PackedModel& m, int cap_, int threads) : cap(ca
 }
 BatchBuffers::~BatchBuffers() = default;
 
+EncoderThread::EncoderThread(const PackedModel& m) : s(m, 1), model(&m), gh_pre(size_t(3) * m.h, 0.f) {
+  constexpr int A = PackedLinear::kRowAlign;
+  split = std::min(3 * m.h, (2 * m.h + A - 1) / A * A);  // the n gate's rows, whole blocks
+}
+
 void packed_step(const PackedModel& m, BatchBuffers& b, int B) {
-  EncoderThread* t = b.e_enc_given || b.rows ? nullptr : b.enc_thread.get();
+  EncoderThread* t = b.e_enc_given || b.rows || B != 1 ? nullptr : b.enc_thread.get();
   if (b.e_enc_given) {
     std::copy_n(b.e_enc_given, size_t(B) * m.h, b.e_enc.data());
   } else if (t) {
-    t->net = &m.enc, t->b = &b, t->batch = B;
+    t->b = &b;
+    t->gh_ready.store(false, std::memory_order_relaxed);  // published by the post
     t->worker.post(encoder_job, t);
   } else {
     net_step(m.enc, b.s, B, b.x_enc.data(), b.h_enc, b.e_enc.data(), b.rows);
   }
-  net_step(m.pre, b.s, B, b.x_pre.data(), b.h_pre, b.e_pre.data(), b.rows);
+  net_step(m.pre, b.s, B, b.x_pre.data(), b.h_pre, b.e_pre.data(), b.rows, t);
   if (t) t->worker.wait();  // rethrows what the encoder threw
   const size_t n = size_t(B) * m.h;
   for (size_t i = 0; i < n; ++i) b.e_enc[i] += b.e_pre[i];

@@ -1,6 +1,7 @@
-// StreamOptions::threads = 2 (a stream's encoder on a worker thread; generate()'s products
-// shared by rows): bitwise the frames of one thread on every precision, clip length, chunking
-// and SIMD target; validated; streams moved, reset and destroyed cleanly.
+// StreamOptions::threads = 2 (a stream's encoder and part of its prediction net on a worker
+// thread; generate()'s encoder a batch ahead on one): bitwise the frames of one thread on every
+// precision, clip length, chunking, hidden size and SIMD target; validated; streams moved,
+// reset and destroyed cleanly.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -87,7 +88,19 @@ TEST(StreamThreads, TwoThreadsGiveBitwiseTheFramesOfOneOnEveryPrecisionAndLength
       const Frames one = run(gen, a, 1, 3), two = run(gen, a, 2, 4);  // different chunkings too
       expect_same(one, two);
       EXPECT_EQ(one.raw, generate(gen, a).raw);
+      EXPECT_EQ(one.raw, generate(gen, a, "clip", StreamOptions{-1, 2}).raw);  // encoder a batch ahead
     }
+  }
+}
+
+// The worker also computes the upper rows of the prediction net's last recurrent product:
+// hidden sizes whose 3H rows split mid-block or leave the worker one block.
+TEST(StreamThreads, TwoThreadsShareThePredictionNetOnEveryHiddenSize) {
+  const Audio a = tone(0.8, 6);
+  for (int hidden : {8, 24, 40}) {
+    SCOPED_TRACE("hidden " + std::to_string(hidden));
+    const Generator gen = make(Precision::fp32, hidden);
+    expect_same(run(gen, a, 1, 2), run(gen, a, 2, 5));
   }
 }
 
@@ -139,12 +152,13 @@ TEST(StreamThreads, MovedResetAndDestroyedStreamsKeepWorking) {
   }
 }
 
-// generate() on two threads shares every product by rows: bitwise the frames of one thread,
-// on clips longer than the encoder's 256-frame batch, on every precision and SIMD target.
+// generate() on two threads encodes each batch on a worker while the caller steps the one
+// before: bitwise the frames of one thread, on clips of several 8 s chunks (the batches then
+// overlap), on every precision and SIMD target.
 TEST(StreamThreads, GenerateOnTwoThreadsIsBitwiseOneThread) {
   for (Precision p : {Precision::fp32, Precision::fp16, Precision::int16, Precision::int8}) {
     const Generator gen = make(p, 96);
-    const Audio a = tone(p == Precision::fp32 ? 9.3 : 1.3, 9);
+    const Audio a = tone(p == Precision::fp32 ? 17.3 : 1.3, 9);
     test::ForEachTarget([&](const std::string& t) {
       SCOPED_TRACE(to_string(p) + " on " + t);
       const Generated one = generate(gen, a, "clip", StreamOptions{-1, 1});
