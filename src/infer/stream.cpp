@@ -76,7 +76,7 @@ StreamBuffers::StreamBuffers(const GeneratorImpl& g, int lookahead)
   den.assign(g.d, 0.0);
   smooth.assign(size_t(g.options.smoothing_window) * g.d, 0.0);
   last_bvh = g.template_values;
-  queue.init(g.channels, g.d, 64);
+  queue.init(g.channels, g.d, 8);  // grows only when the consumer falls behind (a server has thousands)
 }
 
 namespace {

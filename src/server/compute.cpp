@@ -14,6 +14,11 @@ using Clock = std::chrono::steady_clock;
 namespace {
 constexpr int kStepsPerRound = 16;     // then the others get their turn (fast uploaders)
 constexpr int64_t kMaxPendingSteps = 32;  // feature frames a session may have waiting
+// Under load a round waits for input to gather, so that each step batches many sessions
+// (a batch of 100 costs a fraction per session of a batch of 2): this long per session the
+// thread owns, at most a third of a frame. A lone session is stepped at once.
+constexpr auto kPacePerSession = std::chrono::microseconds(25);
+constexpr auto kMaxPace = std::chrono::milliseconds(10);
 }  // namespace
 
 void SessionCore::Push(OutMsg m) {
@@ -128,10 +133,12 @@ void ComputePool::run(Worker& w) {
       for (auto& s : w.incoming) sessions.push_back(std::move(s));
       w.incoming.clear();
     }
+    const auto start = Clock::now();
     if (round(w, sessions)) {
       std::lock_guard<std::mutex> lock(w.mu);
       w.wake = true;
     }
+    std::this_thread::sleep_until(start + std::min<Clock::duration>(kMaxPace, kPacePerSession * sessions.size()));
   }
 }
 
