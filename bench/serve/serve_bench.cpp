@@ -45,7 +45,7 @@ struct Shared {
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(asio::io_context& ioc, Shared& sh, double start_offset)
-      : sh_(sh), ws_(asio::make_strand(ioc)), timer_(ws_.get_executor()), offset_(start_offset) {}
+      : sh_(sh), ws_(ioc), timer_(ws_.get_executor()), offset_(start_offset) {}  // one thread: no strand
 
   void Start() {
     auto& sock = beast::get_lowest_layer(ws_);
@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "serve-bench: %s\n", e.what());
     return 1;
   }
-  asio::io_context ioc;
+  asio::io_context ioc(1);  // run by this thread only
   std::vector<std::shared_ptr<Session>> all;
   for (int i = 0; i < c.sessions; ++i) {
     all.push_back(std::make_shared<Session>(ioc, sh, c.ramp * i / c.sessions + 0.5));
