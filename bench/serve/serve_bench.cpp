@@ -1,5 +1,5 @@
 // transgesture-serve-bench: N concurrent WebSocket sessions against a running `serve`, each
-// sending speech at real-time pace (20 ms messages) for D seconds, then end. Per frame it
+// sending speech at real-time pace (20 ms messages unless --chunk-ms) for D seconds, then end. Per frame it
 // measures the delay from the moment the audio the frame needs was sent (its MFCC window and
 // smoothing look-ahead included) to the frame's arrival, i.e. what the server adds; prints
 // one JSON line: sessions, frames expected/received/lost, delay p50/p99/max in ms.
@@ -164,6 +164,7 @@ int main(int argc, char** argv) {
   app.add_option("--sessions,-n", c.sessions)->check(CLI::Range(1, 100000));
   app.add_option("--seconds", c.seconds, "Audio per session")->check(CLI::PositiveNumber);
   app.add_option("--lookahead", c.lookahead, "The sessions' smoothing look-ahead (frames)");
+  app.add_option("--chunk-ms", c.chunk_ms, "Audio per message (ms)")->check(CLI::Range(1, 1000));
   app.add_option("--ramp", c.ramp, "Sessions start spread over this many seconds");
   app.add_option("--wav", c.wav, "Speech to send (16 kHz mono; looped)")->required();
   app.add_option("--token", c.token);
