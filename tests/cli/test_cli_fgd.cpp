@@ -2,7 +2,6 @@
 // corpus, and their errors (exit 1 runtime, 2 usage).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -21,12 +20,7 @@ using namespace transgesture::test;
 namespace {
 
 const fs::path& dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("tg_cli_fgd_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path d = fresh_dir("tg_cli_fgd");
   return d;
 }
 

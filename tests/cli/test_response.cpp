@@ -2,7 +2,6 @@
 // follow its own audio clearly more than the other pieces' (the measure's ceiling, issue 18),
 // and the errors of the new options.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -16,12 +15,7 @@ using namespace transgesture::test;
 namespace {
 
 const fs::path& dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("tg_cli_response_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path d = fresh_dir("tg_cli_response");
   return d;
 }
 
