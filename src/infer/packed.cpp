@@ -17,16 +17,29 @@ namespace {
 using AVec = Eigen::Map<Eigen::ArrayXf>;
 using CAVec = Eigen::Map<const Eigen::ArrayXf>;
 
+// sum over j of (x[j] - c)^p, p = 1 or 2, in double over 8 interleaved partial sums: one
+// serial chain of 2h additions was most of LayerNorm's time; the order is fixed, so every
+// path (solo, batched, offline) still gets the same bits.
+template <int p>
+double partial_sums(const float* x, int h, double c) {
+  double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int j = 0;
+  for (; j + 8 <= h; j += 8)
+    for (int k = 0; k < 8; ++k) {
+      const double d = double(x[j + k]) - c;
+      s[k] += p == 1 ? d : d * d;
+    }
+  for (; j < h; ++j) s[j % 8] += p == 1 ? double(x[j]) - c : (double(x[j]) - c) * (double(x[j]) - c);
+  return ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]));
+}
+
 // LayerNorm as nn::layernorm_forward (double statistics, eps 1e-5), in place allowed.
 void layernorm(int batch, int h, const float* x, const float* g, const float* bta, float* y) {
   for (int b = 0; b < batch; ++b) {
     const float* xr = x + size_t(b) * h;
     float* yr = y + size_t(b) * h;
-    double mean = 0, var = 0;
-    for (int j = 0; j < h; ++j) mean += xr[j];
-    mean /= h;
-    for (int j = 0; j < h; ++j) var += (xr[j] - mean) * (xr[j] - mean);
-    var /= h;
+    const double mean = partial_sums<1>(xr, h, 0.0) / h;
+    const double var = partial_sums<2>(xr, h, mean) / h;
     const float rs = float(1.0 / std::sqrt(var + 1e-5)), m = float(mean);
     for (int j = 0; j < h; ++j) yr[j] = (xr[j] - m) * rs * g[j] + bta[j];
   }
