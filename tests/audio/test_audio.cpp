@@ -11,6 +11,7 @@
 #include "transgesture/audio.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -19,7 +20,7 @@ namespace {
 const double kPi = 3.14159265358979323846;
 
 fs::path temp_dir() {
-  fs::path d = fs::temp_directory_path() / ("tg_audio_" + std::to_string(::getpid()));
+  fs::path d = transgesture::test::scratch_root("tg_audio");
   fs::create_directories(d);
   return d;
 }

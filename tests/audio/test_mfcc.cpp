@@ -18,6 +18,7 @@
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -42,7 +43,7 @@ const fs::path kData = fs::path(TG_TEST_DATA) / "mfcc";
 const char* kSignals[] = {"speech", "noise", "tone", "silence", "quiet"};
 
 fs::path temp_dir() {
-  fs::path d = fs::temp_directory_path() / ("tg_mfcc_" + std::to_string(::getpid()));
+  fs::path d = transgesture::test::scratch_root("tg_mfcc");
   fs::create_directories(d);
   return d;
 }

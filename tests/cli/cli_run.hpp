@@ -24,14 +24,6 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
-// A fresh, empty folder temp/<name>_<pid> (what was there is removed).
-inline std::filesystem::path fresh_dir(const std::string& name) {
-  const std::filesystem::path p = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(p);
-  std::filesystem::create_directories(p);
-  return p;
-}
-
 // `args` is appended to the program path as shell words; `cwd` (when given) is where it runs.
 inline CliRun run_cli(const std::string& args, const std::filesystem::path& cwd = {}) {
   namespace fs = std::filesystem;

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "cli_run.hpp"
+#include "support/temp_dir.hpp"
 #include "eval/frechet.hpp"
 #include "util/npy.hpp"
 
@@ -20,7 +21,7 @@ using namespace transgesture::test;
 namespace {
 
 const fs::path& dir() {
-  static const fs::path d = fresh_dir("tg_cli_fgd");
+  static const fs::path d = fresh_dir("tg_cli_fgd", "work");
   return d;
 }
 

@@ -9,6 +9,7 @@
 #include "motion/skeleton.hpp"
 #include "transgesture/bvh.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -24,7 +25,7 @@ int run(const std::string& args, const fs::path& log) {
 }  // namespace
 
 TEST(CliFingers, TrainGenerateEvaluateRenderWithFingers) {
-  const fs::path d = fs::temp_directory_path() / ("tg_fingers_" + std::to_string(::getpid()));
+  const fs::path d = transgesture::test::scratch_root("tg_fingers");
   fs::remove_all(d);
   fs::create_directories(d);
   const fs::path log = d / "log";

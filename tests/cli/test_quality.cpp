@@ -17,6 +17,7 @@
 #include "transgesture/audio.hpp"
 #include "transgesture/bvh.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -25,11 +26,9 @@ namespace {
 
 const fs::path& demo_dir() {
   static const fs::path dir = [] {
-    fs::path d = fs::temp_directory_path() / ("tg_quality_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    const std::string cmd = std::string(TG_CLI_PATH) + " demo --no-render --out " + d.string() + " > " +
-                            (d.string() + ".log") + " 2>&1";
-    EXPECT_EQ(std::system(cmd.c_str()), 0) << "demo failed; log: " << d.string() << ".log";
+    const fs::path d = test::fresh_dir("tg_quality", "demo"), log = d.parent_path() / "demo.log";
+    const std::string cmd = std::string(TG_CLI_PATH) + " demo --no-render --out " + d.string() + " > " + log.string() + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << "demo failed; log: " << log.string();
     return d;
   }();
   return dir;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli_run.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture::test;
@@ -15,7 +16,7 @@ using namespace transgesture::test;
 namespace {
 
 const fs::path& dir() {
-  static const fs::path d = fresh_dir("tg_cli_response");
+  static const fs::path d = fresh_dir("tg_cli_response", "work");
   return d;
 }
 

@@ -165,8 +165,11 @@ TEST(Layouts, SplitFileAndItsErrors) {
   EXPECT_EQ(s.split["method"], "split-file");
   // A test take keeps its audio only.
   write_file_atomic(o.split_file, std::string("Recording_001,trn\nRecording_002,test\n"));
-  for (const DatasetTake& t : scan_layout(d, o).layout.takes)
-    if (t.name == "Recording_002") EXPECT_TRUE(t.bvh.empty());
+  for (const DatasetTake& t : scan_layout(d, o).layout.takes) {
+    if (t.name == "Recording_002") {
+      EXPECT_TRUE(t.bvh.empty());
+    }
+  }
   // Malformed files name the line.
   const std::map<std::string, std::string> bad = {
       {"Recording_001,trn,extra\n", "split.csv:1: expected 'stem,set'"},

@@ -16,6 +16,7 @@
 #include "motion/skeleton.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -94,8 +95,9 @@ SynthConfig tiny_config() {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("tg_test_synth_" + name + "_" + std::to_string(::getpid()));
+  fs::path d = transgesture::test::scratch_root("tg_test_synth") / name;
   fs::remove_all(d);
+  fs::create_directories(d.parent_path());
   return d;
 }
 

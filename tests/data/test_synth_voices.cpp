@@ -14,6 +14,7 @@
 
 #include <unistd.h>
 #include <filesystem>
+#include "support/temp_dir.hpp"
 
 using namespace transgesture;
 
@@ -196,7 +197,7 @@ TEST(SynthVoices, WristSpeedFollowsTheVoicesRecentEnergy) {
 TEST(SynthVoices, CorpusBytesDoNotDependOnThreads) {
   if (engine_missing(TtsEngine::flite) || engine_missing(TtsEngine::espeak)) GTEST_SKIP() << "needs flite and espeak-ng";
   namespace fs = std::filesystem;
-  const fs::path d = fs::temp_directory_path() / ("tg_test_voices_" + std::to_string(::getpid()));
+  const fs::path d = transgesture::test::scratch_root("tg_test_voices");
   fs::remove_all(d);
   SynthConfig c;
   c.trn_takes = 3;

@@ -10,6 +10,7 @@
 #include "fgd/extractor.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 namespace fgd = transgesture::fgd;
@@ -63,7 +64,7 @@ TEST(FgdExtractor, TrainsDeterministicallyAndRoundTrips) {
   fgd::FgdExtractor e = fgd::train_extractor(clips, kJoints, small(), {{"source", "test"}, {"clips", 4}});
   EXPECT_LT(e.training["final_loss"].get<double>(), e1.training["final_loss"].get<double>());
   EXPECT_EQ(fgd::train_extractor(clips, kJoints, small(), {{"source", "test"}}).params, e.params);
-  const fs::path dir = fs::temp_directory_path() / ("tg_fgd_" + std::to_string(::getpid()));
+  const fs::path dir = transgesture::test::scratch_root("tg_fgd");
   fs::create_directories(dir);
   const fs::path f = dir / "fgd.safetensors";
   fgd::save_extractor(f, e);

@@ -20,6 +20,7 @@
 #include "transgesture/error.hpp"
 #include "transgesture/transgesture.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -28,7 +29,7 @@ namespace {
 
 fs::path dir() {
   static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("tg_generate_" + std::to_string(::getpid()));
+    fs::path p = transgesture::test::scratch_root("tg_generate");
     fs::create_directories(p);
     return p;
   }();

@@ -8,6 +8,7 @@
 #include "motion/skeleton.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -32,7 +33,7 @@ ModelBundle small_bundle() {
 }
 
 fs::path temp(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("tg_model_file_" + std::to_string(::getpid()));
+  fs::path d = transgesture::test::scratch_root("tg_model_file");
   fs::create_directories(d);
   return d / name;
 }

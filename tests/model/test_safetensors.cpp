@@ -12,6 +12,7 @@
 #include "model/safetensors.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -19,7 +20,7 @@ using namespace transgesture;
 namespace {
 
 fs::path temp_dir() {
-  fs::path d = fs::temp_directory_path() / ("tg_safetensors_" + std::to_string(::getpid()));
+  fs::path d = transgesture::test::scratch_root("tg_safetensors");
   fs::create_directories(d);
   return d;
 }

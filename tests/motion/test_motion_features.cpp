@@ -11,6 +11,7 @@
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace transgesture;
 using Eigen::Vector3d;
@@ -216,7 +217,9 @@ TEST(MotionFeatures, TemplateMeanAndInverseErrors) {
 
 namespace {
 std::filesystem::path cli_temp(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("tg_mf_" + std::to_string(::getpid()) + "_" + name);
+  const std::filesystem::path root = transgesture::test::scratch_root("tg_mf");
+  std::filesystem::create_directories(root);
+  return root / name;
 }
 int run_cli(const std::string& args) { return std::system((std::string(TG_CLI_PATH) + " " + args + " 2>/dev/null").c_str()); }
 }  // namespace

@@ -6,6 +6,7 @@
 #include "motion/skeleton.hpp"
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace transgesture;
 using Eigen::Vector3d;
@@ -38,7 +39,9 @@ std::string error_of(const Skeleton& s, const std::string& spec) {
 }
 
 fs::path write_temp(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("tg_skel_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path root = transgesture::test::scratch_root("tg_skel");
+  fs::create_directories(root);
+  const fs::path p = root / name;
   write_file_atomic(p, text);
   return p;
 }

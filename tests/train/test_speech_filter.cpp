@@ -11,6 +11,7 @@
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
@@ -49,7 +50,7 @@ TEST(SpeechFilter, KeepsChunksWithEnoughSpeech) {
 }
 
 TEST(SpeechFilter, MakeChunksFiltersTrnFromTheCache) {
-  const fs::path d = fs::temp_directory_path() / ("tg_filter_" + std::to_string(::getpid()));
+  const fs::path d = transgesture::test::scratch_root("tg_filter");
   fs::remove_all(d);
   SynthConfig sc;
   sc.trn_takes = 2, sc.val_takes = 1, sc.tst_takes = 0, sc.take_minutes = 0.1, sc.seed = 3;

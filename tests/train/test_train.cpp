@@ -118,16 +118,6 @@ std::string csv_without_rate(const fs::path& p) {
   return out;
 }
 
-// Removes this process's temporary folders at the end.
-class Cleanup : public ::testing::Environment {
- public:
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(fs::temp_directory_path() / ("tg_train_" + std::to_string(::getpid())), ec);
-  }
-};
-const auto* const cleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
-
 }  // namespace
 
 TEST(TrainConfig, ValidateNamesTheField) {

@@ -6,13 +6,14 @@
 #include "transgesture/error.hpp"
 #include "util/fileio.hpp"
 #include "util/npy.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace transgesture;
 
 namespace {
 fs::path temp_dir() {
-  fs::path d = fs::temp_directory_path() / ("tg_npy_" + std::to_string(::getpid()));
+  fs::path d = transgesture::test::scratch_root("tg_npy");
   fs::create_directories(d);
   return d;
 }
