@@ -26,6 +26,7 @@ class VmcAllowList {
     asio::ip::address address;
     int port = 0;  // 0: any
   };
+  static Rule parse_rule(const std::string& entry);  // one entry, or an Error naming it
   std::vector<Rule> rules_;
 };
 
