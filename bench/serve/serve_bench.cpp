@@ -1,8 +1,8 @@
 // transgesture-serve-bench: N concurrent WebSocket sessions against a running `serve`, each
-// sending speech at real-time pace (20 ms messages unless --chunk-ms) for D seconds, then end. Per frame it
-// measures the delay from the moment the audio the frame needs was sent (its MFCC window and
-// smoothing look-ahead included) to the frame's arrival, i.e. what the server adds; prints
-// one JSON line: sessions, frames expected/received/lost, delay p50/p99/max in ms.
+// sending speech at real-time pace (20 ms messages unless --chunk-ms) for D seconds, then
+// end. Per frame it measures the delay from the moment the audio the frame needs was sent (its
+// MFCC window and smoothing look-ahead included) to the frame's arrival, i.e. what the server
+// adds; prints one JSON line: sessions, frames expected/received/lost, delay p50/p99/max in ms.
 #include <algorithm>
 #include <utility>
 #include <boost/asio.hpp>
