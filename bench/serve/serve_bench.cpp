@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <sys/resource.h>
 #include <string>
 #include <thread>
 #include <vector>
@@ -186,13 +187,16 @@ int main(int argc, char** argv) {
   const auto t0 = Clock::now();
   ioc.run();
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);  // this client's own share of the machine
+  const double cpu = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   // Lost: frames the done message counts that never arrived, plus sessions without done.
   std::printf(
       "{\"sessions\": %d, \"failed_sessions\": %ld, \"sessions_without_done\": %ld, \"frames_received\": %ld, "
       "\"frames_lost\": %ld, \"out_of_order\": %ld, \"delay_ms_p50\": %.2f, \"delay_ms_p99\": %.2f, "
-      "\"delay_ms_max\": %.2f, \"wall_seconds\": %.1f}\n",
+      "\"delay_ms_max\": %.2f, \"wall_seconds\": %.1f, \"client_cpu_seconds\": %.2f}\n",
       c.sessions, sh.failed, sh.no_done, sh.received, sh.lost, sh.out_of_order, pct(sh.delays_ms, 0.5),
       pct(sh.delays_ms, 0.99), sh.delays_ms.empty() ? 0.0 : *std::max_element(sh.delays_ms.begin(), sh.delays_ms.end()),
-      wall);
+      wall, cpu);
   return sh.failed || sh.no_done || sh.lost || sh.out_of_order ? 3 : 0;
 }
