@@ -1,8 +1,8 @@
 // transgesture-serve-bench: N concurrent WebSocket sessions against a running `serve`, each
-// sending speech at real-time pace (20 ms messages) for D seconds, then end. Per frame it
-// measures the delay from the moment the audio the frame needs was sent (its MFCC window and
-// smoothing look-ahead included) to the frame's arrival, i.e. what the server adds; prints
-// one JSON line: sessions, frames expected/received/lost, delay p50/p99/max in ms.
+// sending speech at real-time pace (20 ms messages unless --chunk-ms) for D seconds, then
+// end. Per frame it measures the delay from the moment the audio the frame needs was sent (its
+// MFCC window and smoothing look-ahead included) to the frame's arrival, i.e. what the server
+// adds; prints one JSON line: sessions, frames expected/received/lost, delay p50/p99/max in ms.
 #include <algorithm>
 #include <utility>
 #include <boost/asio.hpp>
@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <sys/resource.h>
 #include <string>
 #include <thread>
 #include <vector>
@@ -45,7 +46,7 @@ struct Shared {
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(asio::io_context& ioc, Shared& sh, double start_offset)
-      : sh_(sh), ws_(asio::make_strand(ioc)), timer_(ws_.get_executor()), offset_(start_offset) {}
+      : sh_(sh), ws_(ioc), timer_(ws_.get_executor()), offset_(start_offset) {}  // one thread: no strand
 
   void Start() {
     auto& sock = beast::get_lowest_layer(ws_);
@@ -164,6 +165,7 @@ int main(int argc, char** argv) {
   app.add_option("--sessions,-n", c.sessions)->check(CLI::Range(1, 100000));
   app.add_option("--seconds", c.seconds, "Audio per session")->check(CLI::PositiveNumber);
   app.add_option("--lookahead", c.lookahead, "The sessions' smoothing look-ahead (frames)");
+  app.add_option("--chunk-ms", c.chunk_ms, "Audio per message (ms)")->check(CLI::Range(1, 1000));
   app.add_option("--ramp", c.ramp, "Sessions start spread over this many seconds");
   app.add_option("--wav", c.wav, "Speech to send (16 kHz mono; looped)")->required();
   app.add_option("--token", c.token);
@@ -176,7 +178,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "serve-bench: %s\n", e.what());
     return 1;
   }
-  asio::io_context ioc;
+  asio::io_context ioc(1);  // run by this thread only
   std::vector<std::shared_ptr<Session>> all;
   for (int i = 0; i < c.sessions; ++i) {
     all.push_back(std::make_shared<Session>(ioc, sh, c.ramp * i / c.sessions + 0.5));
@@ -185,13 +187,16 @@ int main(int argc, char** argv) {
   const auto t0 = Clock::now();
   ioc.run();
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);  // this client's own share of the machine
+  const double cpu = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   // Lost: frames the done message counts that never arrived, plus sessions without done.
   std::printf(
       "{\"sessions\": %d, \"failed_sessions\": %ld, \"sessions_without_done\": %ld, \"frames_received\": %ld, "
       "\"frames_lost\": %ld, \"out_of_order\": %ld, \"delay_ms_p50\": %.2f, \"delay_ms_p99\": %.2f, "
-      "\"delay_ms_max\": %.2f, \"wall_seconds\": %.1f}\n",
+      "\"delay_ms_max\": %.2f, \"wall_seconds\": %.1f, \"client_cpu_seconds\": %.2f}\n",
       c.sessions, sh.failed, sh.no_done, sh.received, sh.lost, sh.out_of_order, pct(sh.delays_ms, 0.5),
       pct(sh.delays_ms, 0.99), sh.delays_ms.empty() ? 0.0 : *std::max_element(sh.delays_ms.begin(), sh.delays_ms.end()),
-      wall);
+      wall, cpu);
   return sh.failed || sh.no_done || sh.lost || sh.out_of_order ? 3 : 0;
 }
