@@ -161,7 +161,7 @@ py::object get_frames(PyStream& ps, const py::object& max_frames, bool raw) {
     n = ps.s.GetFrames(n, bvh.data(), raw ? rv.data() : nullptr);
   }
   py::array_t<double> frames = owning_array(std::move(bvh), n, c);
-  if (!raw) return std::move(frames);
+  if (!raw) return frames;
   return py::make_tuple(frames, owning_array(std::move(rv), n, d));
 }
 

@@ -32,6 +32,8 @@ void* operator new(size_t n) {
   throw std::bad_alloc();
 }
 void* operator new[](size_t n) { return operator new(n); }
+// GCC cannot see that the replaced new above allocates with malloc.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, size_t) noexcept { std::free(p); }
@@ -183,7 +185,9 @@ TEST(MfccParity, CausalFloorMatchesTorchaudioWhereNoFloorIsActive) {
       ++compared;
       for (size_t k = 0; k < 13; ++k) d = std::max(d, std::abs(ours[r * 13 + k] - g.mfcc.at(r, k)));
     }
-    if (std::string(name) == "speech" || std::string(name) == "noise") EXPECT_GT(compared, g.logmel.rows() / 2) << name;
+    if (std::string(name) == "speech" || std::string(name) == "noise") {
+      EXPECT_GT(compared, g.logmel.rows() / 2) << name;
+    }
     EXPECT_LT(d, 1e-3) << name;
     worst = std::max(worst, d);
     std::printf("%-8s causal-floor MFCC max |diff| on %zu/%zu floor-free frames: %.3g\n", name, compared, g.logmel.rows(), d);
