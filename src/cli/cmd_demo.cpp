@@ -32,6 +32,11 @@ struct DemoConfig {
   int epochs = 6;
   int hidden = 128;
   int stride = 32;  // overlapping chunks: many more optimiser steps from a few minutes of data
+  int batch = 32;
+  double lambda_vel = 1;
+  // synth --emphasis-db. With 6 dB, --lambda-vel 300, --batch 8 and --epochs 8 the model
+  // learns the beats on the val takes, but not yet on held-out voices (README, issue 18).
+  double emphasis_db = 0;
   bool statistical_losses = true;  // off: the paper's ablation (lambda_mean = lambda_var = 0)
   uint64_t seed = 2022;
   bool render = true;
@@ -155,9 +160,10 @@ void print_summary(const DemoConfig& c, const nlohmann::json& ev, bool espeak, d
   std::printf("  Hellinger distance of joint-speed histograms: %.3f — 0 means the speed distributions match.\n",
               num("positions", "hellinger_speed"));
   print_field(ev);
-  std::printf("  This demo trains %d epochs (hidden size %d, chunks every %d frames) on %d synthetic minutes;\n"
-              "    the paper trained 10 epochs (hidden size 256, non-overlapping chunks) on ~18 h of GENEA data.\n",
-              c.epochs, c.hidden, c.stride, static_cast<int>(c.trn * c.minutes));
+  std::printf("  This demo trains %d epochs (hidden size %d, batches of %d chunks every %d frames, velocity loss x%g)\n"
+              "    on %d synthetic minutes; the paper trained 10 epochs (hidden size 256, batches of 32 non-overlapping\n"
+              "    chunks, velocity loss x1) on ~18 h of GENEA data.\n",
+              c.epochs, c.hidden, c.batch, c.stride, c.lambda_vel, static_cast<int>(c.trn * c.minutes));
 }
 
 void run_demo(const DemoConfig& c) {
@@ -170,12 +176,13 @@ void run_demo(const DemoConfig& c) {
   std::vector<std::string> synth = {"synth", "--out", (o / "corpus").string(), "--seed", seed, "--trn", std::to_string(c.trn),
                                     "--val", std::to_string(c.val), "--tst", std::to_string(c.tst), "--minutes", number(c.minutes)};
   if (!c.voices.empty()) synth.insert(synth.end(), {"--voices", c.voices});
-  synth.insert(synth.end(), {"--speakers", std::to_string(c.speakers)});
+  synth.insert(synth.end(), {"--speakers", std::to_string(c.speakers), "--emphasis-db", number(c.emphasis_db)});
   s.step("Synthesise a speech-and-gesture corpus", synth);
   s.step("Extract features into a cache", {"prepare", "--data", (o / "corpus").string(), "--out", (o / "cache").string()});
   std::vector<std::string> train = {"train", "--data", (o / "cache").string(), "--out", (o / "run").string(), "--epochs",
                                     std::to_string(c.epochs), "--hidden", std::to_string(c.hidden), "--stride",
-                                    std::to_string(c.stride), "--seed", seed};
+                                    std::to_string(c.stride), "--batch", std::to_string(c.batch), "--lambda-vel",
+                                    number(c.lambda_vel), "--seed", seed};
   if (!c.statistical_losses) train.insert(train.end(), {"--lambda-mean", "0", "--lambda-var", "0"});
   if (c.augment) train.insert(train.end(), {"--augment", "mic"});
   s.step("Train a small TransGesture model (fewer epochs than the paper)", train);
@@ -238,6 +245,10 @@ transgesture::cli::Register reg([](CLI::App& app) {
   cmd->add_option("--minutes", c->minutes, "Minutes per take")->capture_default_str();
   cmd->add_option("--seed", c->seed, "Random seed")->capture_default_str();
   cmd->add_option("--stride", c->stride, "Frames between training chunk starts")->capture_default_str();
+  cmd->add_option("--batch", c->batch, "Chunks per training batch")->capture_default_str();
+  cmd->add_option("--lambda-vel", c->lambda_vel, "Weight of the velocity loss")->capture_default_str();
+  cmd->add_option("--emphasis-db", c->emphasis_db, "synth --emphasis-db: stressed vowels of the TTS voices raised by this")
+      ->capture_default_str();
   cmd->add_flag("--no-statistical-losses", [c](int64_t) { c->statistical_losses = false; },
                 "Ablation: train without the mean and variance losses");
   cmd->add_flag("--no-augment", [c](int64_t) { c->augment = false; }, "Train without microphone augmentation");

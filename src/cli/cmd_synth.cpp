@@ -48,6 +48,9 @@ transgesture::cli::Register reg([](CLI::App& app) {
   c->add_option("--tst", cfg->tst_takes, "Test takes (audio only)")->capture_default_str();
   c->add_option("--minutes", cfg->take_minutes, "Length of each take in minutes")->capture_default_str();
   c->add_option("--speakers", cfg->num_speakers, "Number of synthetic speakers")->capture_default_str();
+  c->add_option("--emphasis-db", cfg->emphasis_db,
+                "TTS voices: raise stressed vowels by this many dB, 0-12 (0 = as the engine speaks them)")
+      ->capture_default_str();
   c->add_option("--listening", cfg->listening,
                 "Chance that a pause is a listening stretch (4-12 s, arms at rest); 0 = none")
       ->capture_default_str();

@@ -26,6 +26,7 @@ struct SynthConfig {
   double fps = 30.0;
   int threads = 0;            // takes rendered in parallel; 0 = hardware concurrency
   double listening = 0.25;    // chance that a pause is a listening stretch (4-12 s, arms at rest)
+  double emphasis_db = 0;     // TTS voices: stressed vowels raised by this many dB, [0, 12] (docs/synth.md)
   // TTS engines speaking the takes ("flite", "espeak"; speakers alternate between their
   // voices); empty: the pulse-train synthesiser (render_speech).
   std::vector<std::string> voices;
@@ -120,7 +121,8 @@ Motion synth_gesture(const SynthScript& script, const SynthSpeaker& speaker, int
 // audio. `audio` receives round(seconds * sample_rate) samples.
 struct TtsVoice;
 SynthScript plan_voice_take(const SynthSpeaker& speaker, const TtsVoice& voice, double seconds, int sample_rate,
-                            double listening, SynthRng& script_rng, SynthRng& audio_rng, Audio& audio);
+                            double listening, double emphasis_db, SynthRng& script_rng, SynthRng& audio_rng,
+                            Audio& audio);
 
 struct SynthTake {
   SynthSpeaker speaker;

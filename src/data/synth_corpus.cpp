@@ -26,6 +26,7 @@ void SynthConfig::Validate() const {
   if (!(fps >= 10 && fps <= 240)) bad("fps", "must be in [10, 240]");
   if (threads < 0 || threads > 256) bad("threads", "must be in [0, 256]");
   if (!(listening >= 0 && listening <= 1)) bad("listening", "must be in [0, 1]");
+  if (!(emphasis_db >= 0 && emphasis_db <= 12)) bad("emphasis_db", "must be in [0, 12] dB");
   if (!voices.empty()) tts_voices(voices);  // names and availability of the engines
 }
 
@@ -58,7 +59,7 @@ SynthTake synth_take(const SynthConfig& config, int index, uint64_t seed) {
     take.voice = std::string(v.engine == TtsEngine::flite ? "flite:" : "espeak:") + v.name;
     take.speaker.f0_hz = v.f0_hz;
     take.script = plan_voice_take(take.speaker, v, frames / config.fps, config.sample_rate, config.listening,
-                                  script_rng, audio_rng, take.audio);
+                                  config.emphasis_db, script_rng, audio_rng, take.audio);
   }
   take.motion = synth_gesture(take.script, take.speaker, frames, config.fps, motion_rng);
   return take;

@@ -2,6 +2,7 @@
 // gesture script (utterances, syllables, words) comes from the engines' timings.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "data/synth.hpp"
 #include "data/synth_tts.hpp"
@@ -42,13 +43,32 @@ void measure_loudness(SynthScript& script, const std::vector<float>& x, int fs) 
   }
 }
 
+// Lively speech marks its stressed syllables by loudness as well as pitch; the TTS voices do
+// so only faintly, and the 13 MFCCs hardly see pitch. So the stressed vowels of `x` (which
+// starts at `t0` s of the sentence) can be raised by `db`, with 10 ms ramps: the beat
+// strokes that follow them (synth_gesture) become audible in the features.
+void emphasise(std::vector<float>& x, const std::vector<TtsSyllable>& syllables, double t0, int fs, double db) {
+  if (db <= 0) return;
+  const double g = std::pow(10.0, db / 20) - 1, ramp = 0.010 * fs;
+  for (const TtsSyllable& s : syllables) {
+    if (!s.stressed) continue;
+    const double a = (s.vowel_start - t0) * fs, b = (s.end - t0) * fs;
+    const long i0 = std::max(0L, long(a - ramp)), i1 = std::min(long(x.size()), long(b + ramp));
+    for (long i = i0; i < i1; ++i) {
+      const double u = std::clamp(std::min(double(i) - (a - ramp), (b + ramp) - double(i)) / ramp, 0.0, 1.0);
+      x[size_t(i)] *= float(1 + g * 0.5 * (1 - std::cos(std::numbers::pi * u)));
+    }
+  }
+}
+
 // Places one spoken sentence at `t` (its first phrase's start); returns its length in s.
-double place(const TtsSpoken& sp, double t, double gain, int fs, std::vector<float>& buf, SynthScript& script,
-             SynthRng& rng) {
+double place(const TtsSpoken& sp, double t, double gain, double emphasis_db, int fs, std::vector<float>& buf,
+             SynthScript& script, SynthRng& rng) {
   const double lead = std::max(0.0, sp.phrases.front().first - 0.03);
   const double tail = std::min(double(sp.samples.size()) / sp.sample_rate, sp.phrases.back().second + 0.06);
   const size_t a = size_t(lead * sp.sample_rate), b = size_t(tail * sp.sample_rate);
   std::vector<float> part(sp.samples.begin() + long(a), sp.samples.begin() + long(b));
+  emphasise(part, sp.syllables, double(a) / sp.sample_rate, sp.sample_rate, emphasis_db);
   if (sp.sample_rate != fs) part = resample(part, sp.sample_rate, fs);
   float peak = 1e-6f;
   for (float v : part) peak = std::max(peak, std::abs(v));
@@ -72,7 +92,8 @@ double place(const TtsSpoken& sp, double t, double gain, int fs, std::vector<flo
 }  // namespace
 
 SynthScript plan_voice_take(const SynthSpeaker& speaker, const TtsVoice& voice, double seconds, int sample_rate,
-                            double listening, SynthRng& script_rng, SynthRng& audio_rng, Audio& audio) {
+                            double listening, double emphasis_db, SynthRng& script_rng, SynthRng& audio_rng,
+                            Audio& audio) {
   if (!(seconds >= 2.0)) fail("plan_voice_take", "take shorter than 2 s");
   const VoiceStyle style = voice_style(speaker);
   SynthScript script;
@@ -96,7 +117,7 @@ SynthScript plan_voice_take(const SynthSpeaker& speaker, const TtsVoice& voice, 
       if (script.syllables.empty()) t = std::min(t, 0.2);
       continue;
     }
-    place(sp, t, gain, sample_rate, audio.samples, script, script_rng);
+    place(sp, t, gain, emphasis_db, sample_rate, audio.samples, script, script_rng);
     tries = 0;
     const double end = script.utterances.back().end;
     double pause = script_rng.uniform(0.3, 2.0);

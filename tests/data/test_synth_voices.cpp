@@ -194,6 +194,44 @@ TEST(SynthVoices, WristSpeedFollowsTheVoicesRecentEnergy) {
   EXPECT_GT(r, 0.25) << r;
 }
 
+// synth --emphasis-db: the stressed vowels get louder against the unstressed ones by about
+// the dB asked (each sentence is scaled to its peak afterwards); the script stays the same.
+TEST(SynthVoices, EmphasisRaisesTheStressedVowels) {
+  if (engine_missing(TtsEngine::flite)) GTEST_SKIP() << "this build has no flite (scripts/setup installs flite1-dev)";
+  SynthConfig c;
+  c.take_minutes = 0.4;
+  c.voices = {"flite"};
+  auto stress_ratio = [](const SynthTake& t) {
+    double st = 0, un = 0;
+    int ns = 0, nu = 0;
+    for (const SynthSyllable& y : t.script.syllables) {
+      const double r = rms(t.audio.samples, t.audio.sample_rate, y.vowel_onset + 0.015, y.end - 0.015);
+      (y.stressed ? st : un) += r, ++(y.stressed ? ns : nu);
+    }
+    return (st / std::max(ns, 1)) / (un / std::max(nu, 1));
+  };
+  const SynthTake plain = synth_take(c, 0, synth_take_seed(c.seed, "trn", 0));
+  c.emphasis_db = 6;
+  const SynthTake loud = synth_take(c, 0, synth_take_seed(c.seed, "trn", 0));
+  ASSERT_EQ(plain.script.syllables.size(), loud.script.syllables.size());
+  for (size_t k = 0; k < plain.script.syllables.size(); ++k)
+    EXPECT_EQ(plain.script.syllables[k].vowel_onset, loud.script.syllables[k].vowel_onset) << "syllable " << k;
+  EXPECT_NE(plain.audio.samples, loud.audio.samples);
+  const double gain = stress_ratio(loud) / stress_ratio(plain);
+  RecordProperty("stressed_gain", std::to_string(gain));
+  EXPECT_GT(gain, 1.5) << "6 dB is a factor of 2";
+  EXPECT_LT(gain, 2.2);
+  for (double bad : {-1.0, 13.0, std::nan("")}) {
+    c.emphasis_db = bad;
+    try {
+      c.Validate();
+      ADD_FAILURE() << "emphasis_db " << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("emphasis_db"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SynthVoices, CorpusBytesDoNotDependOnThreads) {
   if (engine_missing(TtsEngine::flite) || engine_missing(TtsEngine::espeak)) GTEST_SKIP() << "needs flite and espeak-ng";
   namespace fs = std::filesystem;
