@@ -26,12 +26,12 @@ namespace detail {
 
 namespace {
 
-// x [T, in_stride] <- frames first .. first + T - 1 of s, standardised as the streaming step's
+// x [T, in] <- frames first .. first + T - 1 of s, standardised as the streaming step's
 // gather does.
 void gather(const GeneratorImpl& g, const StreamBuffers& sb, int64_t first, int T, float* x) {
   for (int t = 0; t < T; ++t) {
     const float* f = sb.mfcc.Frame(first + t);
-    float* xt = x + size_t(t) * g.packed.enc.in_stride;
+    float* xt = x + size_t(t) * g.packed.enc.in;
     for (int c = 0; c < g.in; ++c) xt[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
   }
 }
@@ -42,14 +42,14 @@ void gather(const GeneratorImpl& g, const StreamBuffers& sb, int64_t first, int 
 // prediction and joint networks step per frame, so they and the encoder take about as long).
 struct EncodeAhead {
   EncodeAhead(const PackedModel& m, int cap)
-      : eb(m, cap), x(size_t(cap) * m.enc.in_stride, 0.f), e{std::vector<float>(size_t(cap) * m.h),
+      : eb(m, cap), x(size_t(cap) * m.enc.in, 0.f), e{std::vector<float>(size_t(cap) * m.h),
                                                              std::vector<float>(size_t(cap) * m.h)} {}
   static void run(void* self) {
     auto& a = *static_cast<EncodeAhead*>(self);
     encode_frames(*a.model, a.eb, a.coming, a.x.data(), a.e[1].data());
   }
   EncoderBuffers eb;           // the worker's (its GRU state goes on from batch to batch)
-  std::vector<float> x, e[2];  // [cap, in_stride] being encoded; [cap, H] ready, being encoded
+  std::vector<float> x, e[2];  // [cap, in] being encoded; [cap, H] ready, being encoded
   const PackedModel* model = nullptr;
   int ready = 0, coming = 0;   // frames in e[0] (the next to step), frames being encoded
   SpinWorker worker;           // last: joined before the rest goes
@@ -58,7 +58,7 @@ struct EncodeAhead {
 void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b) {
   StreamBuffers& sb = *s.buf_;
   const int H = g.packed.h;
-  std::vector<float> x(size_t(eb.cap) * g.packed.enc.in_stride, 0.f);  // [cap, in_stride]
+  std::vector<float> x(size_t(eb.cap) * g.packed.enc.in, 0.f);  // [cap, in]
   std::vector<float> e(size_t(eb.cap) * H);                             // [cap, H]
   Stream* self = &s;
   while (s.PendingSteps() > 0) {

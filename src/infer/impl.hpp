@@ -65,7 +65,7 @@ struct PackedLinear {
 };
 
 struct PackedNet {
-  int in = 0, in_stride = 0, h = 0, layers = 0;  // in_stride: of the input buffers (= in)
+  int in = 0, h = 0, layers = 0;
   PackedLinear fc_in, fc_out;
   std::vector<PackedLinear> wih, whh;
   std::vector<float> ln_in_g, ln_in_b, ln_gru_g, ln_gru_b, ln_out_g, ln_out_b;
@@ -135,7 +135,7 @@ struct BatchBuffers {
   ~BatchBuffers();
   int cap;
   std::vector<Stream*> active;
-  // Per net: input [cap, in_stride]; GRU states [layers][cap, H]; e [cap, H].
+  // Per net: input [cap, in]; GRU states [layers][cap, H]; e [cap, H].
   std::vector<float> x_enc, x_pre, e_enc, e_pre, out;
   NetScratch s;
   std::vector<std::vector<float>> h_enc, h_pre;
@@ -159,7 +159,7 @@ struct EncoderBuffers {
   std::vector<float> p0, p1, gi, gh, scratch;  // [cap, H] twice, [cap, 3H], [3H], 4 rows
   std::vector<std::vector<float>> h;           // [layers][H]
 };
-// x [T, enc.in_stride] standardised features -> e [T, H], T <= cap; rows: see RowSplit.
+// x [T, enc.in] standardised features -> e [T, H], T <= cap; rows: see RowSplit.
 void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float* x, float* e,
                    RowSplit* rows = nullptr);
 

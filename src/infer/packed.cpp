@@ -77,7 +77,7 @@ void net_step(const PackedNet& n, NetScratch& b, int B, const float* x, std::vec
               float* e, RowSplit* rows = nullptr, EncoderThread* ahead = nullptr) {
   const int H = n.h;
   float* sc = b.scratch.data();
-  product(rows, n.fc_in, B, x, n.in_stride, b.a.data(), H, sc);
+  product(rows, n.fc_in, B, x, n.in, b.a.data(), H, sc);
   layernorm(B, H, b.a.data(), n.ln_in_g.data(), n.ln_in_b.data(), b.u.data());
   const float* in = b.u.data();
   for (int l = 0; l < n.layers; ++l) {
@@ -175,7 +175,6 @@ PackedModel pack_model(const ModelBundle& model, Precision p) {
   auto make = [&](const NetOffsets& o, int in) {
     PackedNet n;
     n.in = in;
-    n.in_stride = in;
     n.h = H;
     n.layers = c.gru_layers;
     n.fc_in = PackedLinear(w + o.fc_in_w, w + o.fc_in_b, H, in, p);
@@ -211,8 +210,8 @@ BatchBuffers::BatchBuffers(const PackedModel& m, int cap_, int threads) : cap(ca
   if (cap < 1) fail("StepBatch", "capacity must be at least 1");
   const size_t B = cap, H = m.h;
   active.reserve(B);
-  x_enc.assign(B * m.enc.in_stride, 0.f);
-  x_pre.assign(B * m.pre.in_stride, 0.f);
+  x_enc.assign(B * m.enc.in, 0.f);
+  x_pre.assign(B * m.pre.in, 0.f);
   e_enc.assign(B * H, 0.f);
   e_pre.assign(B * H, 0.f);
   out.assign(B * m.d, 0.f);
@@ -262,7 +261,7 @@ void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float*
   const int H = n.h;
   float* sc = eb.scratch.data();
   float *in = eb.p0.data(), *out = eb.p1.data();  // [T, H] each, in turn input and output
-  product(rows, n.fc_in, T, x, n.in_stride, out, H, sc);
+  product(rows, n.fc_in, T, x, n.in, out, H, sc);
   layernorm(T, H, out, n.ln_in_g.data(), n.ln_in_b.data(), in);
   for (int l = 0; l < n.layers; ++l) {
     product(rows, n.wih[l], T, in, H, eb.gi.data(), 3 * H, sc);  // all frames' input gates at once

@@ -240,9 +240,9 @@ int Access::step(const GeneratorImpl& g, std::span<Stream* const> streams, Batch
     for (int k = 0; k < B; ++k) {  // gather
       StreamBuffers& s = *b.active[k]->buf_;
       const float* f = s.mfcc.Frame(s.next_input);
-      float* xe = b.x_enc.data() + size_t(k) * g.packed.enc.in_stride;
+      float* xe = b.x_enc.data() + size_t(k) * g.packed.enc.in;
       for (int c = 0; c < g.in; ++c) xe[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
-      std::copy_n(s.y_prev.data(), g.d, b.x_pre.data() + size_t(k) * g.packed.pre.in_stride);
+      std::copy_n(s.y_prev.data(), g.d, b.x_pre.data() + size_t(k) * g.packed.pre.in);
       for (int l = 0; l < L; ++l) {
         std::copy_n(s.h_enc.data() + l * hn, hn, b.h_enc[l].data() + k * hn);
         std::copy_n(s.h_pre.data() + l * hn, hn, b.h_pre[l].data() + k * hn);
