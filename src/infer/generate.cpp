@@ -10,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <mutex>
+#include <optional>
 
 #include "motion/motion_features.hpp"
 #include "infer/impl.hpp"
@@ -129,13 +130,14 @@ Generated generate(const Generator& gen, const Audio& audio, const std::string& 
   Stream s = gen.CreateStream(one);
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
   constexpr int kFrames = 256;  // the encoder's batch
-  std::unique_ptr<detail::EncodeAhead> ahead;
+  std::unique_ptr<detail::EncodeAhead> ahead;  // two threads
+  std::optional<detail::EncoderBuffers> eb;    // one thread
   if (options.threads == 2) ahead = std::make_unique<detail::EncodeAhead>(impl.packed, kFrames);
-  detail::EncoderBuffers eb(impl.packed, ahead ? 1 : kFrames);  // one thread's
+  else eb.emplace(impl.packed, kFrames);
   detail::BatchBuffers b(impl.packed, 1);
   auto decode = [&] {
     if (ahead) detail::Access::decode_ahead(impl, s, *ahead, b);
-    else detail::Access::decode_batched(impl, s, eb, b);
+    else detail::Access::decode_batched(impl, s, *eb, b);
   };
   Generated g;
   g.motion.skeleton = gen.GetSkeleton();
