@@ -56,18 +56,24 @@ struct EncodeAhead {
   SpinWorker worker;           // last: joined before the rest goes
 };
 
-void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b) {
+// One thread: the encoder over each batch, then the steps; made once per clip.
+struct EncodeBatched {
+  EncodeBatched(const PackedModel& m, int cap)
+      : eb(m, cap), x(size_t(cap) * m.enc.in, 0.f), e(size_t(cap) * m.h) {}
+  EncoderBuffers eb;        // its GRU state goes on from batch to batch
+  std::vector<float> x, e;  // [cap, in] features; [cap, H] encoded
+};
+
+void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncodeBatched& a, BatchBuffers& b) {
   StreamBuffers& sb = *s.buf_;
   const int H = g.packed.h;
-  std::vector<float> x(size_t(eb.cap) * g.packed.enc.in, 0.f);  // [cap, in]
-  std::vector<float> e(size_t(eb.cap) * H);                             // [cap, H]
   Stream* self = &s;
   while (s.PendingSteps() > 0) {
-    const int T = int(std::min<int64_t>(eb.cap, s.PendingSteps()));
-    gather(g, sb, sb.next_input, T, x.data());
-    encode_frames(g.packed, eb, T, x.data(), e.data(), b.rows);
+    const int T = int(std::min<int64_t>(a.eb.cap, s.PendingSteps()));
+    gather(g, sb, sb.next_input, T, a.x.data());
+    encode_frames(g.packed, a.eb, T, a.x.data(), a.e.data(), b.rows);
     for (int t = 0; t < T; ++t) {
-      b.e_enc_given = e.data() + size_t(t) * H;
+      b.e_enc_given = a.e.data() + size_t(t) * H;
       step(g, {&self, 1}, b);
     }
     b.e_enc_given = nullptr;
@@ -130,14 +136,14 @@ Generated generate(const Generator& gen, const Audio& audio, const std::string& 
   Stream s = gen.CreateStream(one);
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
   constexpr int kFrames = 256;  // the encoder's batch
-  std::unique_ptr<detail::EncodeAhead> ahead;  // two threads
-  std::optional<detail::EncoderBuffers> eb;    // one thread
+  std::unique_ptr<detail::EncodeAhead> ahead;    // two threads
+  std::optional<detail::EncodeBatched> batched;  // one thread
   if (options.threads == 2) ahead = std::make_unique<detail::EncodeAhead>(impl.packed, kFrames);
-  else eb.emplace(impl.packed, kFrames);
+  else batched.emplace(impl.packed, kFrames);
   detail::BatchBuffers b(impl.packed, 1);
   auto decode = [&] {
     if (ahead) detail::Access::decode_ahead(impl, s, *ahead, b);
-    else detail::Access::decode_batched(impl, s, *eb, b);
+    else detail::Access::decode_batched(impl, s, *batched, b);
   };
   Generated g;
   g.motion.skeleton = gen.GetSkeleton();

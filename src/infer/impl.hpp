@@ -201,7 +201,8 @@ struct StreamBuffers {
   FrameQueue queue;
 };
 
-struct EncodeAhead;  // generate.cpp
+struct EncodeBatched;  // generate.cpp
+struct EncodeAhead;    // generate.cpp
 
 // For tests and benchmarks: a Generator from a model in memory, and read access
 // to what it was built from.
@@ -214,7 +215,7 @@ struct Access {
   // A stream's own batch of one (Decode's; with its encoder thread if threads = 2).
   static BatchBuffers& solo(Stream& s) { return *s.solo_; }
   // Offline: steps every pending frame of `s`, the encoder batched over them (generate.cpp).
-  static void decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b);
+  static void decode_batched(const GeneratorImpl& g, Stream& s, EncodeBatched& a, BatchBuffers& b);
   // The same on two threads: the worker encodes the frames that came in while the caller
   // steps the frames encoded before (generate.cpp).
   static void decode_ahead(const GeneratorImpl& g, Stream& s, EncodeAhead& ea, BatchBuffers& b);
