@@ -126,7 +126,10 @@ class Generator {
   // algorithmic latency in seconds is LookaheadSeconds().
   int FeatureLookahead() const;
   int SmoothingLookahead() const;
-  double LookaheadSeconds() const;
+  double LookaheadSeconds() const;  // a stream's at the default look-ahead (the maximum)
+  // The algorithmic latency of a stream made with StreamOptions::lookahead = lookahead (-1: the
+  // maximum); Stream::LookaheadSeconds() is this. A value CreateStream refuses throws.
+  double LookaheadSeconds(int lookahead) const;
   size_t WeightBytes() const;  // packed weights read per step
 
  private:

@@ -82,8 +82,7 @@ py::dict info(const PyGenerator& g) {
   d["fps"] = gen.FrameRate();
   d["capture_fps"] = gen.CaptureFrameRate();
   d["sample_rate"] = gen.SampleRate();
-  const int k = g.stream.lookahead < 0 ? gen.SmoothingLookahead() : g.stream.lookahead;  // as CreateStream
-  d["latency_seconds"] = double(gen.FeatureLookahead()) / gen.SampleRate() + k / gen.FrameRate();
+  d["latency_seconds"] = gen.LookaheadSeconds(g.stream.lookahead);
   d["output_dim"] = gen.OutputDim();
   d["num_channels"] = gen.NumChannels();
   d["precision"] = tg::to_string(o.precision);

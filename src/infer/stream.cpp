@@ -210,8 +210,11 @@ int Generator::FeatureLookahead() const { return impl_->bundle.mfcc.LookAhead();
 int Generator::SmoothingLookahead() const {
   return impl_->options.smoothing ? (impl_->options.smoothing_window - 1) / 2 : 0;
 }
-double Generator::LookaheadSeconds() const {
-  return double(FeatureLookahead()) / SampleRate() + SmoothingLookahead() / FrameRate();
+double Generator::LookaheadSeconds() const { return LookaheadSeconds(-1); }
+double Generator::LookaheadSeconds(int lookahead) const {
+  StreamOptions{lookahead}.Validate(*this);
+  const int k = lookahead < 0 ? SmoothingLookahead() : lookahead;  // as CreateStream
+  return double(FeatureLookahead()) / SampleRate() + k / FrameRate();
 }
 
 size_t Generator::WeightBytes() const { return impl_->packed.bytes(); }
@@ -306,9 +309,7 @@ int64_t Stream::NumFramesReady() const { return buf_->emitted; }
 int64_t Stream::NextFrame() const { return buf_->taken; }
 bool Stream::Done() const { return buf_->flushed && buf_->queue.size == 0; }
 int Stream::Lookahead() const { return gen_->options.smoothing ? buf_->savgol.lookahead() : 0; }
-double Stream::LookaheadSeconds() const {
-  return double(gen_->bundle.mfcc.LookAhead()) / gen_->bundle.mfcc.sample_rate + Lookahead() / gen_->bundle.fps;
-}
+double Stream::LookaheadSeconds() const { return Generator(gen_).LookaheadSeconds(Lookahead()); }
 int64_t Stream::PendingSteps() const { return buf_->mfcc.NumFramesReady() - buf_->next_input; }
 
 size_t Stream::GetFrames(size_t max_frames, double* bvh, float* raw, double* expmaps) {

@@ -1,11 +1,13 @@
 // The latency dial (StreamOptions::lookahead): frames arrive exactly K frames after their own,
 // each is the one-sided Savitzky-Golay fit of the de-normalised network output, generate()
-// with the same K gives the same frames, and bad values are errors.
+// with the same K gives the same frames, Generator::LookaheadSeconds(K) is the stream's
+// latency, and bad values are errors.
 #include <gtest/gtest.h>
 
 #include <Eigen/QR>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "infer/impl.hpp"
 #include "transgesture/error.hpp"
@@ -113,6 +115,21 @@ TEST(StreamLookahead, GenerateWithTheSameLookaheadGivesTheStreamedFrames) {
     const Generated centred = generate(gen, a);
     EXPECT_NE(centred.motion.values, g.motion.values) << "K " << k << " changes the smoothing";
   }
+}
+
+TEST(StreamLookahead, GeneratorLookaheadSecondsIsTheStreams) {
+  for (bool smoothing : {true, false}) {
+    const Generator gen = make_gen(smoothing);
+    for (int k : smoothing ? std::vector<int>{-1, 0, 1, 3, 6} : std::vector<int>{-1, 0}) {
+      const int frames = smoothing && k < 0 ? 6 : smoothing ? k : 0;
+      EXPECT_EQ(gen.LookaheadSeconds(k), gen.CreateStream(StreamOptions{k}).LookaheadSeconds()) << "K " << k;
+      EXPECT_NEAR(gen.LookaheadSeconds(k), 0.0125 + frames / 30.0, 1e-12) << "K " << k;
+    }
+    EXPECT_EQ(gen.LookaheadSeconds(), gen.LookaheadSeconds(-1));
+  }
+  EXPECT_THROW(make_gen().LookaheadSeconds(7), Error);
+  EXPECT_THROW(make_gen().LookaheadSeconds(-2), Error);
+  EXPECT_THROW(make_gen(false).LookaheadSeconds(1), Error);
 }
 
 TEST(StreamLookahead, BadValuesAreErrors) {
