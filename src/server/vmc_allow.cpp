@@ -15,10 +15,6 @@ asio::ip::address plain(const asio::ip::address& a) {
   return a;
 }
 
-}  // namespace
-
-namespace {
-
 // An entry's host and port text: "[v6]:PORT", "HOST:PORT", or "HOST" (no port).
 struct EntryParts {
   std::string host, port;
