@@ -117,7 +117,6 @@ class RowSplit {
  public:
   RowSplit(const PackedModel& m, int cap);  // products of up to `cap` rows of input
   void apply(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch);
-  uint64_t taken_back() const { return worker_.taken_back(); }  // products the caller ran whole
 
  private:
   static void run(void* self);

@@ -26,7 +26,8 @@ class SpinWorker {
   // rethrows what it threw. Runs it here if the worker has not started it, else spins (then
   // yields, if the worker was preempted mid-job) until it is done.
   void wait();
-  // Jobs the caller ran itself (the worker had not started them), since construction.
+  // Jobs the caller ran itself (the worker had not started them), since construction. A bench
+  // diagnostic only (bench_stream's worker share); the library does not read it.
   uint64_t taken_back() const { return taken_back_; }
 
  private:
