@@ -111,7 +111,9 @@ TEST(Prepare, WritesShapesAndTrainingStatistics) {
     EXPECT_LT((c.output_stats.denormalize(z) - y).cwiseAbs().maxCoeff(), 1e-9);
   }
   for (int d = 0; d < 54; ++d)
-    if (c.output_stats.scale[d] > kMinNormScale) EXPECT_NEAR(reach[d], 1.0, 1e-6) << "dimension " << d;
+    if (c.output_stats.scale[d] > kMinNormScale) {
+      EXPECT_NEAR(reach[d], 1.0, 1e-6) << "dimension " << d;
+    }
   // Standardised MFCCs of trn have mean 0 and deviation 1.
   double sum = 0, sq = 0;
   int64_t n = 0;

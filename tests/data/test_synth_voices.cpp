@@ -46,8 +46,12 @@ void check_spoken(const TtsSpoken& s, const std::vector<TtsWordSpec>& spec) {
     EXPECT_LE(y.start, y.vowel_start + 1e-9);
     EXPECT_LT(y.vowel_start, y.end);
     EXPECT_LE(y.end, dur + 1e-3);
-    if (k > 0) EXPECT_GE(y.start, s.syllables[k - 1].start);
-    if (y.accented) EXPECT_TRUE(y.stressed);
+    if (k > 0) {
+      EXPECT_GE(y.start, s.syllables[k - 1].start);
+    }
+    if (y.accented) {
+      EXPECT_TRUE(y.stressed);
+    }
     stressed += y.stressed;
   }
   EXPECT_GT(stressed, 0);
@@ -127,7 +131,9 @@ TEST(TtsVoices, BothEnginesFromManyThreadsAreSafe) {
   for (auto& t : th) t.join();
   for (int i = 0; i < 6; ++i) {
     const TtsSpoken& ref = i % 2 ? ref_e : ref_f;
-    if (i % 2 == 0) EXPECT_EQ(out[size_t(i)].samples, ref.samples);  // flite: the same bytes
+    if (i % 2 == 0) {  // flite: the same bytes
+      EXPECT_EQ(out[size_t(i)].samples, ref.samples);
+    }
     // espeak-ng keeps some state between texts: the same words, lengths within 1 %.
     EXPECT_EQ(out[size_t(i)].words.size(), ref.words.size());
     EXPECT_NEAR(double(out[size_t(i)].samples.size()), double(ref.samples.size()), 0.01 * double(ref.samples.size()));
@@ -142,7 +148,9 @@ TEST(SynthVoices, TakeIsDeterministicAndFollowsTheEngineTimings) {
   for (int i = 0; i < 2; ++i) {  // speaker 0: flite, speaker 1: espeak-ng
     const SynthTake a = synth_take(c, i, synth_take_seed(c.seed, "trn", i));
     const SynthTake b = synth_take(c, i, synth_take_seed(c.seed, "trn", i));
-    if (i == 0) EXPECT_EQ(a.audio.samples, b.audio.samples);  // flite: byte-reproducible
+    if (i == 0) {  // flite: byte-reproducible
+      EXPECT_EQ(a.audio.samples, b.audio.samples);
+    }
     EXPECT_EQ(a.script.words.size(), b.script.words.size());
     EXPECT_EQ(a.voice, i == 0 ? "flite:rms" : "espeak:en-us+m3");
     ASSERT_EQ(a.audio.samples.size(), size_t(std::llround(a.script.duration * c.sample_rate)));

@@ -147,7 +147,8 @@ TEST(Evaluate, PositionMeasuresOnHandMadeTrajectories) {
   auto pred = tiny(30, [](double t) { return 3 * t * t; }, [](double) { return 0.0; });
   // Constant speed 0.2 cm/s in the ground truth: a disjoint speed histogram.
   auto gt = tiny(30, [](double t) { return 0.2 * t; }, [](double) { return 0.0; });
-  const tg::EvalConfig cfg{.joints = joint_file().string()};
+  tg::EvalConfig cfg;
+  cfg.joints = joint_file().string();
   const tg::EvalMetrics c = tg::evaluate_motions({"k"}, {pred}, {gt}, cfg).clips[0];
   EXPECT_NEAR(c.pred_accel, 6.0, 1e-6);
   EXPECT_NEAR(c.pred_jerk, 0.0, 1e-3);
@@ -185,7 +186,8 @@ TEST(Evaluate, OtherFrameRateIsResampledTo30) {
 TEST(Evaluate, OverallPoolsFramesOfAllClips) {
   auto a = tiny(20, [](double t) { return 3 * t * t; }, [](double) { return 0.0; });    // accel 6
   auto b = tiny(40, [](double t) { return 0.5 * t * t; }, [](double) { return 0.0; });  // accel 1
-  const tg::EvalConfig cfg{.joints = joint_file().string()};
+  tg::EvalConfig cfg;
+  cfg.joints = joint_file().string();
   const tg::EvalReport r = tg::evaluate_motions({"a", "b"}, {a, b}, {a, b}, cfg);
   EXPECT_EQ(r.overall.frames, 60);
   EXPECT_NEAR(r.overall.pred_accel, (18 * 6.0 + 38 * 1.0) / 56, 1e-6);  // weighted by 2nd differences

@@ -110,7 +110,9 @@ TEST(Kernels, TargetsWithFusedMulAddAgreeBitwise) {
     // AVX3 and AVX2 at least, where this build has both (a -march=native build has one).
     const std::vector<int64_t> built = hwy::SupportedAndGeneratedTargets();
     auto has = [&](int64_t t) { return std::find(built.begin(), built.end(), t) != built.end(); };
-    if (has(HWY_AVX3) && has(HWY_AVX2)) EXPECT_GE(fused, 2);
+    if (has(HWY_AVX3) && has(HWY_AVX2)) {
+      EXPECT_GE(fused, 2);
+    }
 #endif
   }
 }

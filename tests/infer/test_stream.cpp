@@ -32,6 +32,8 @@ void* operator new(std::size_t n, std::align_val_t a) {
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+// GCC cannot see that the replaced new above allocates with malloc.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
@@ -322,8 +324,11 @@ TEST(Stream, TemplateChannelsSilenceAndReset) {
     for (int c = 0; c < gen.NumChannels(); ++c) {
       ASSERT_TRUE(std::isfinite(g.motion.Frame(t)[c]));
       const bool root_rot = c == root.rot_col[0] || c == root.rot_col[1] || c == root.rot_col[2];
-      if (root_rot) EXPECT_EQ(g.motion.Frame(t)[c], 0.0);
-      else if (!predicted[c]) EXPECT_EQ(g.motion.Frame(t)[c], rest.Frame(0)[c]);
+      if (root_rot) {
+        EXPECT_EQ(g.motion.Frame(t)[c], 0.0);
+      } else if (!predicted[c]) {
+        EXPECT_EQ(g.motion.Frame(t)[c], rest.Frame(0)[c]);
+      }
     }
   // The BVH text parses back with the same frame count.
   EXPECT_EQ(parse_bvh(format_bvh(g.motion)).num_frames, 61);

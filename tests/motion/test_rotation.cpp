@@ -63,8 +63,9 @@ TEST(Rotation, EulerMatrixEulerRoundTripsForAllOrders) {
       EXPECT_LT(rotation_distance(r, euler_to_matrix(b, o)), 1e-9) << name << " " << a.transpose();
       EXPECT_LE(std::fabs(b[1]), 90.0 + 1e-9);
       // Away from gimbal lock the angles themselves come back (up to 360° wraps).
-      if (std::fabs(a[1]) < 89 && std::fabs(a[0]) < 179.9 && std::fabs(a[2]) < 179.9)
+      if (std::fabs(a[1]) < 89 && std::fabs(a[0]) < 179.9 && std::fabs(a[2]) < 179.9) {
         EXPECT_LT((a - b).norm(), 1e-8) << name << " " << a.transpose();
+      }
     }
   }
 }

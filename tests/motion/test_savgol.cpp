@@ -28,7 +28,9 @@ FrameMatrix stream(const FrameMatrix& x, const SavgolConfig& cfg) {
     take(s.push(x.row(t).data(), out.data()));
     // Frame t - m must be out by now (the leading edge only once the first window is full).
     const long m = cfg.window / 2;
-    if (t >= cfg.window - 1) EXPECT_EQ(done, t - m + 1);
+    if (t >= cfg.window - 1) {
+      EXPECT_EQ(done, t - m + 1);
+    }
   }
   take(s.finish(out.data()));
   EXPECT_EQ(done, x.rows());

@@ -151,8 +151,14 @@ TEST(Augment, SameSeedSameOutputOtherSeedOther) {
   for (uint64_t s = 0; s < 500; ++s) {
     const MicAugment d = draw_mic_augment(s);
     EXPECT_LE(std::abs(d.gain_db), 12);
-    if (d.noise != NoiseKind::none) EXPECT_TRUE(d.snr_db >= 5 && d.snr_db <= 30);
-    if (d.rt60 > 0) EXPECT_TRUE(d.rt60 >= 0.2 && d.rt60 <= 0.8);
-    if (d.drift != 0) EXPECT_TRUE(std::abs(d.drift) >= 0.001 && std::abs(d.drift) <= 0.005);
+    if (d.noise != NoiseKind::none) {
+      EXPECT_TRUE(d.snr_db >= 5 && d.snr_db <= 30);
+    }
+    if (d.rt60 > 0) {
+      EXPECT_TRUE(d.rt60 >= 0.2 && d.rt60 <= 0.8);
+    }
+    if (d.drift != 0) {
+      EXPECT_TRUE(std::abs(d.drift) >= 0.001 && std::abs(d.drift) <= 0.005);
+    }
   }
 }

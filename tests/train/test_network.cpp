@@ -161,7 +161,9 @@ TEST(Model, InitFollowsPyTorchDefaults) {
     const double bound = 1 / std::sqrt(double(fan_in));
     EXPECT_LE(hi, bound) << p.name;
     EXPECT_GE(lo, -bound) << p.name;
-    if (p.size > 100) EXPECT_GT(hi - lo, bound) << p.name << " should fill its range";
+    if (p.size > 100) {
+      EXPECT_GT(hi - lo, bound) << p.name << " should fill its range";
+    }
   }
 }
 

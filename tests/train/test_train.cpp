@@ -101,7 +101,9 @@ void expect_same_metrics(const std::vector<MetricsRow>& a, const std::vector<Met
     EXPECT_EQ(a[i].train.mse, b[i].train.mse);
     EXPECT_EQ(a[i].train.var, b[i].train.var);
     ASSERT_EQ(a[i].val.has_value(), b[i].val.has_value());
-    if (a[i].val) EXPECT_EQ(a[i].val->total, b[i].val->total);
+    if (a[i].val) {
+      EXPECT_EQ(a[i].val->total, b[i].val->total);
+    }
   }
 }
 
