@@ -67,7 +67,8 @@ void render_video(const fs::path& out, const Motion& motion, const Motion* compa
   if (!on_path("ffmpeg")) fail(out.string(), "ffmpeg not found on PATH; install it (scripts/setup does) to render video");
   const StickRenderer renderer(motion, compare, config);
   const std::string tag = std::to_string(getpid());
-  const fs::path tmp = out.parent_path() / ("." + out.stem().string() + ".tmp" + tag + ".mp4");
+  const std::string stem = out.stem().string();  // named: "." + a temporary warns falsely (GCC 12 -Wrestrict)
+  const fs::path tmp = out.parent_path() / ("." + stem + ".tmp" + tag + ".mp4");
   const fs::path log = fs::temp_directory_path() / ("transgesture_ffmpeg_" + tag + ".log");
   char fps[32];
   std::snprintf(fps, sizeof fps, "%.9g", motion.FrameRate());

@@ -99,19 +99,19 @@ std::string metrics_csv(const std::vector<MetricsRow>& rows) {
   std::string s =
       "epoch,step,loss,mse,vel,mean,var,val_loss,val_mse,val_vel,val_mean,val_var,frames_per_s\n";
   char buf[64];
-  auto num = [&](double v) {
-    std::snprintf(buf, sizeof buf, "%.9g", v);
+  auto field = [&](double v) {  // ",value" (not "," + string: a false -Wrestrict in GCC 12)
+    std::snprintf(buf, sizeof buf, ",%.9g", v);
     return std::string(buf);
   };
   for (const auto& r : rows) {
     s += std::to_string(r.epoch) + "," + std::to_string(r.step);
-    for (double v : {r.train.total, r.train.mse, r.train.vel, r.train.mean, r.train.var}) s += "," + num(v);
+    for (double v : {r.train.total, r.train.mse, r.train.vel, r.train.mean, r.train.var}) s += field(v);
     if (r.val) {
-      for (double v : {r.val->total, r.val->mse, r.val->vel, r.val->mean, r.val->var}) s += "," + num(v);
+      for (double v : {r.val->total, r.val->mse, r.val->vel, r.val->mean, r.val->var}) s += field(v);
     } else {
       s += ",,,,,";  // no validation split
     }
-    s += "," + num(r.frames_per_s) + "\n";
+    s += field(r.frames_per_s) + "\n";
   }
   return s;
 }
