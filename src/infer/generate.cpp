@@ -10,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <mutex>
+#include <optional>
 
 #include "motion/motion_features.hpp"
 #include "infer/impl.hpp"
@@ -26,12 +27,12 @@ namespace detail {
 
 namespace {
 
-// x [T, in_stride] <- frames first .. first + T - 1 of s, standardised as the streaming step's
+// x [T, in] <- frames first .. first + T - 1 of s, standardised as the streaming step's
 // gather does.
 void gather(const GeneratorImpl& g, const StreamBuffers& sb, int64_t first, int T, float* x) {
   for (int t = 0; t < T; ++t) {
     const float* f = sb.mfcc.Frame(first + t);
-    float* xt = x + size_t(t) * g.packed.enc.in_stride;
+    float* xt = x + size_t(t) * g.packed.enc.in;
     for (int c = 0; c < g.in; ++c) xt[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
   }
 }
@@ -42,31 +43,37 @@ void gather(const GeneratorImpl& g, const StreamBuffers& sb, int64_t first, int 
 // prediction and joint networks step per frame, so they and the encoder take about as long).
 struct EncodeAhead {
   EncodeAhead(const PackedModel& m, int cap)
-      : eb(m, cap), x(size_t(cap) * m.enc.in_stride, 0.f), e{std::vector<float>(size_t(cap) * m.h),
+      : eb(m, cap), x(size_t(cap) * m.enc.in, 0.f), e{std::vector<float>(size_t(cap) * m.h),
                                                              std::vector<float>(size_t(cap) * m.h)} {}
   static void run(void* self) {
     auto& a = *static_cast<EncodeAhead*>(self);
     encode_frames(*a.model, a.eb, a.coming, a.x.data(), a.e[1].data());
   }
   EncoderBuffers eb;           // the worker's (its GRU state goes on from batch to batch)
-  std::vector<float> x, e[2];  // [cap, in_stride] being encoded; [cap, H] ready, being encoded
+  std::vector<float> x, e[2];  // [cap, in] being encoded; [cap, H] ready, being encoded
   const PackedModel* model = nullptr;
   int ready = 0, coming = 0;   // frames in e[0] (the next to step), frames being encoded
   SpinWorker worker;           // last: joined before the rest goes
 };
 
-void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b) {
+// One thread: the encoder over each batch, then the steps; made once per clip.
+struct EncodeBatched {
+  EncodeBatched(const PackedModel& m, int cap)
+      : eb(m, cap), x(size_t(cap) * m.enc.in, 0.f), e(size_t(cap) * m.h) {}
+  EncoderBuffers eb;        // its GRU state goes on from batch to batch
+  std::vector<float> x, e;  // [cap, in] features; [cap, H] encoded
+};
+
+void Access::decode_batched(const GeneratorImpl& g, Stream& s, EncodeBatched& a, BatchBuffers& b) {
   StreamBuffers& sb = *s.buf_;
   const int H = g.packed.h;
-  std::vector<float> x(size_t(eb.cap) * g.packed.enc.in_stride, 0.f);  // [cap, in_stride]
-  std::vector<float> e(size_t(eb.cap) * H);                             // [cap, H]
   Stream* self = &s;
   while (s.PendingSteps() > 0) {
-    const int T = int(std::min<int64_t>(eb.cap, s.PendingSteps()));
-    gather(g, sb, sb.next_input, T, x.data());
-    encode_frames(g.packed, eb, T, x.data(), e.data(), b.rows);
+    const int T = int(std::min<int64_t>(a.eb.cap, s.PendingSteps()));
+    gather(g, sb, sb.next_input, T, a.x.data());
+    encode_frames(g.packed, a.eb, T, a.x.data(), a.e.data(), b.rows);
     for (int t = 0; t < T; ++t) {
-      b.e_enc_given = e.data() + size_t(t) * H;
+      b.e_enc_given = a.e.data() + size_t(t) * H;
       step(g, {&self, 1}, b);
     }
     b.e_enc_given = nullptr;
@@ -129,13 +136,14 @@ Generated generate(const Generator& gen, const Audio& audio, const std::string& 
   Stream s = gen.CreateStream(one);
   const detail::GeneratorImpl& impl = detail::Access::impl(gen);
   constexpr int kFrames = 256;  // the encoder's batch
-  std::unique_ptr<detail::EncodeAhead> ahead;
+  std::unique_ptr<detail::EncodeAhead> ahead;    // two threads
+  std::optional<detail::EncodeBatched> batched;  // one thread
   if (options.threads == 2) ahead = std::make_unique<detail::EncodeAhead>(impl.packed, kFrames);
-  detail::EncoderBuffers eb(impl.packed, ahead ? 1 : kFrames);  // one thread's
+  else batched.emplace(impl.packed, kFrames);
   detail::BatchBuffers b(impl.packed, 1);
   auto decode = [&] {
     if (ahead) detail::Access::decode_ahead(impl, s, *ahead, b);
-    else detail::Access::decode_batched(impl, s, eb, b);
+    else detail::Access::decode_batched(impl, s, *batched, b);
   };
   Generated g;
   g.motion.skeleton = gen.GetSkeleton();

@@ -65,7 +65,7 @@ struct PackedLinear {
 };
 
 struct PackedNet {
-  int in = 0, in_stride = 0, h = 0, layers = 0;  // in_stride: of the input buffers (= in)
+  int in = 0, h = 0, layers = 0;
   PackedLinear fc_in, fc_out;
   std::vector<PackedLinear> wih, whh;
   std::vector<float> ln_in_g, ln_in_b, ln_gru_g, ln_gru_b, ln_out_g, ln_out_b;
@@ -117,7 +117,6 @@ class RowSplit {
  public:
   RowSplit(const PackedModel& m, int cap);  // products of up to `cap` rows of input
   void apply(const PackedLinear& L, int batch, const float* x, int ldx, float* y, int ldy, float* scratch);
-  uint64_t taken_back() const { return worker_.taken_back(); }  // products the caller ran whole
 
  private:
   static void run(void* self);
@@ -135,7 +134,7 @@ struct BatchBuffers {
   ~BatchBuffers();
   int cap;
   std::vector<Stream*> active;
-  // Per net: input [cap, in_stride]; GRU states [layers][cap, H]; e [cap, H].
+  // Per net: input [cap, in]; GRU states [layers][cap, H]; e [cap, H].
   std::vector<float> x_enc, x_pre, e_enc, e_pre, out;
   NetScratch s;
   std::vector<std::vector<float>> h_enc, h_pre;
@@ -159,7 +158,7 @@ struct EncoderBuffers {
   std::vector<float> p0, p1, gi, gh, scratch;  // [cap, H] twice, [cap, 3H], [3H], 4 rows
   std::vector<std::vector<float>> h;           // [layers][H]
 };
-// x [T, enc.in_stride] standardised features -> e [T, H], T <= cap; rows: see RowSplit.
+// x [T, enc.in] standardised features -> e [T, H], T <= cap; rows: see RowSplit.
 void encode_frames(const PackedModel& m, EncoderBuffers& eb, int T, const float* x, float* e,
                    RowSplit* rows = nullptr);
 
@@ -201,7 +200,8 @@ struct StreamBuffers {
   FrameQueue queue;
 };
 
-struct EncodeAhead;  // generate.cpp
+struct EncodeBatched;  // generate.cpp
+struct EncodeAhead;    // generate.cpp
 
 // For tests and benchmarks: a Generator from a model in memory, and read access
 // to what it was built from.
@@ -214,7 +214,7 @@ struct Access {
   // A stream's own batch of one (Decode's; with its encoder thread if threads = 2).
   static BatchBuffers& solo(Stream& s) { return *s.solo_; }
   // Offline: steps every pending frame of `s`, the encoder batched over them (generate.cpp).
-  static void decode_batched(const GeneratorImpl& g, Stream& s, EncoderBuffers& eb, BatchBuffers& b);
+  static void decode_batched(const GeneratorImpl& g, Stream& s, EncodeBatched& a, BatchBuffers& b);
   // The same on two threads: the worker encodes the frames that came in while the caller
   // steps the frames encoded before (generate.cpp).
   static void decode_ahead(const GeneratorImpl& g, Stream& s, EncodeAhead& ea, BatchBuffers& b);

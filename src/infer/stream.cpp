@@ -210,8 +210,11 @@ int Generator::FeatureLookahead() const { return impl_->bundle.mfcc.LookAhead();
 int Generator::SmoothingLookahead() const {
   return impl_->options.smoothing ? (impl_->options.smoothing_window - 1) / 2 : 0;
 }
-double Generator::LookaheadSeconds() const {
-  return double(FeatureLookahead()) / SampleRate() + SmoothingLookahead() / FrameRate();
+double Generator::LookaheadSeconds() const { return LookaheadSeconds(-1); }
+double Generator::LookaheadSeconds(int lookahead) const {
+  StreamOptions{lookahead}.Validate(*this);
+  const int k = lookahead < 0 ? SmoothingLookahead() : lookahead;  // as CreateStream
+  return double(FeatureLookahead()) / SampleRate() + k / FrameRate();
 }
 
 size_t Generator::WeightBytes() const { return impl_->packed.bytes(); }
@@ -240,9 +243,9 @@ int Access::step(const GeneratorImpl& g, std::span<Stream* const> streams, Batch
     for (int k = 0; k < B; ++k) {  // gather
       StreamBuffers& s = *b.active[k]->buf_;
       const float* f = s.mfcc.Frame(s.next_input);
-      float* xe = b.x_enc.data() + size_t(k) * g.packed.enc.in_stride;
+      float* xe = b.x_enc.data() + size_t(k) * g.packed.enc.in;
       for (int c = 0; c < g.in; ++c) xe[c] = (f[c] - g.in_mean[c]) * g.in_inv_std[c];
-      std::copy_n(s.y_prev.data(), g.d, b.x_pre.data() + size_t(k) * g.packed.pre.in_stride);
+      std::copy_n(s.y_prev.data(), g.d, b.x_pre.data() + size_t(k) * g.packed.pre.in);
       for (int l = 0; l < L; ++l) {
         std::copy_n(s.h_enc.data() + l * hn, hn, b.h_enc[l].data() + k * hn);
         std::copy_n(s.h_pre.data() + l * hn, hn, b.h_pre[l].data() + k * hn);
@@ -306,9 +309,7 @@ int64_t Stream::NumFramesReady() const { return buf_->emitted; }
 int64_t Stream::NextFrame() const { return buf_->taken; }
 bool Stream::Done() const { return buf_->flushed && buf_->queue.size == 0; }
 int Stream::Lookahead() const { return gen_->options.smoothing ? buf_->savgol.lookahead() : 0; }
-double Stream::LookaheadSeconds() const {
-  return double(gen_->bundle.mfcc.LookAhead()) / gen_->bundle.mfcc.sample_rate + Lookahead() / gen_->bundle.fps;
-}
+double Stream::LookaheadSeconds() const { return Generator(gen_).LookaheadSeconds(Lookahead()); }
 int64_t Stream::PendingSteps() const { return buf_->mfcc.NumFramesReady() - buf_->next_input; }
 
 size_t Stream::GetFrames(size_t max_frames, double* bvh, float* raw, double* expmaps) {
