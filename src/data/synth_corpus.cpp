@@ -27,6 +27,7 @@ void SynthConfig::Validate() const {
   if (threads < 0 || threads > 256) bad("threads", "must be in [0, 256]");
   if (!(listening >= 0 && listening <= 1)) bad("listening", "must be in [0, 1]");
   if (!(emphasis_db >= 0 && emphasis_db <= 12)) bad("emphasis_db", "must be in [0, 12] dB");
+  if (emphasis_db > 0 && voices.empty()) bad("emphasis_db", "applies to TTS voices only (voices flite or espeak)");
   if (!voices.empty()) tts_voices(voices);  // names and availability of the engines
 }
 

@@ -229,8 +229,9 @@ TEST(SynthVoices, EmphasisRaisesTheStressedVowels) {
   RecordProperty("stressed_gain", std::to_string(gain));
   EXPECT_GT(gain, 1.5) << "6 dB is a factor of 2";
   EXPECT_LT(gain, 2.2);
-  for (double bad : {-1.0, 13.0, std::nan("")}) {
+  for (double bad : {-1.0, 13.0, std::nan(""), 6.0}) {
     c.emphasis_db = bad;
+    if (bad == 6.0) c.voices.clear();  // the pulse-train speech has no TTS vowels to raise
     try {
       c.Validate();
       ADD_FAILURE() << "emphasis_db " << bad << " accepted";

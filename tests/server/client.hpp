@@ -189,6 +189,25 @@ class WsClient {
     ws_.text(true);
     ws_.write(asio::buffer(s));
   }
+  // Messages (text when `binary` is false) as client frames in one write, so that the server
+  // receives them together: no scheduling gap between them for it to act in.
+  void SendTogether(const std::vector<Message>& msgs) {
+    std::string wire;
+    for (const Message& m : msgs) {
+      wire += char(0x80 | (m.binary ? 0x2 : 0x1));  // FIN, opcode
+      const size_t n = m.data.size();
+      if (n < 126) {
+        wire += char(0x80 | n);  // masked (as every client frame must be), 7-bit length
+      } else {
+        if (n > 0xffff) throw std::invalid_argument("SendTogether: messages of up to 64 KiB");
+        wire += char(0x80 | 126), wire += char(n >> 8), wire += char(n & 0xff);
+      }
+      const char key[4] = {0x12, 0x34, 0x56, 0x78};
+      wire.append(key, 4);
+      for (size_t i = 0; i < n; ++i) wire += char(m.data[i] ^ key[i % 4]);
+    }
+    asio::write(beast::get_lowest_layer(ws_).socket(), asio::buffer(wire));
+  }
   // The next message, or nullopt once the server closed (CloseCode() then says how).
   std::optional<Message> Read() {
     beast::flat_buffer b;

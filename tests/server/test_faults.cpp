@@ -99,8 +99,9 @@ TEST_F(Faults, EachBadClientGetsItsCodeAndTheOthersGoOn) {
     WsClient late;
     ASSERT_EQ(late.Connect(port, ok), 101);
     for (int i = 0; i < 10; ++i) late.SendAudio(pcm.substr(0, 4000));  // frames to write before its done
-    late.SendText(R"({"type":"end"})");
-    late.SendAudio(std::string(64, '\0'));
+    // In one write: a loaded client could otherwise be descheduled after `end` for as long as
+    // the server takes to finish the session, and find the connection gone.
+    late.SendTogether({{false, R"({"type":"end"})"}, {true, std::string(64, '\0')}});
     late.ReadAll();
     EXPECT_EQ(late.CloseCode(), 1008);  // audio after end
   }
@@ -111,7 +112,7 @@ TEST_F(Faults, EachBadClientGetsItsCodeAndTheOthersGoOn) {
     WaitActive(1);
     WsClient gone;
     ASSERT_EQ(gone.Connect(port, ok), 101);
-    gone.SendAudio(pcm.substr(0, 16000));
+    for (size_t k = 0; k < 16000; k += 4000) gone.SendAudio(pcm.substr(k, 4000));  // under --max-message
     gone.Read();  // at least one frame is on its way
     gone.Abort();
   }
