@@ -40,8 +40,7 @@ class Faults : public ::testing::Test {
     WaitActive(1);  // the last one's slot is free (it is released just after its close)
     WsClient ws;
     EXPECT_EQ(ws.Connect(server_->Port(), target), 101);
-    if (binary) ws.SendAudio(payload);
-    else ws.SendText(payload);
+    ws.SendTogether({{binary, payload}});  // one write: done before the server can refuse it
     ws.ReadAll();
     if (reason) *reason = ws.CloseReason();
     return ws.CloseCode();
