@@ -11,6 +11,7 @@
 #include "server/compute.hpp"
 #include "server/server.hpp"
 #include "server/vmc_allow.hpp"
+#include "server/ws_loop.hpp"
 
 namespace transgesture::server {
 
@@ -28,12 +29,15 @@ struct Context {
   VmcAllowList vmc_allow;               // empty: sessions may not ask for VMC
   std::optional<HumanoidMap> vmc_map;   // when vmc_allow is not empty
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  std::vector<std::unique_ptr<WsLoop>> ws_loops;  // one per --io-threads; sessions go round-robin
+  std::atomic<size_t> next_loop{0};
 };
 
 // A connection that asked for /v1/stream with valid parameters: runs the WebSocket session.
-// `vmc`: where the session's frames also go (or null).
+// `early`: bytes read after the request; `vmc`: where the session's frames also go (or null).
 void start_ws_session(Context& ctx, beast::tcp_stream&& stream, http::request<http::string_body>&& req,
-                      const StreamOptions& so, int rate, bool f32, std::unique_ptr<VmcSender> vmc);
+                      std::string early, const StreamOptions& so, int rate, bool f32,
+                      std::unique_ptr<VmcSender> vmc);
 
 // Serves HTTP on a new connection (and hands upgrades to start_ws_session).
 void start_http_session(Context& ctx, tcp::socket&& socket);

@@ -222,7 +222,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     ++ctx_.stats.sessions_total;
     if (vmc) ++ctx_.stats.vmc_sessions_total;
-    start_ws_session(ctx_, std::move(stream_), std::move(req), *so, int(*rate), fmt == "f32", std::move(vmc));
+    std::string early(static_cast<const char*>(buf_.data().data()), buf_.size());
+    start_ws_session(ctx_, std::move(stream_), std::move(req), std::move(early), *so, int(*rate), fmt == "f32",
+                     std::move(vmc));
   }
 
   // ?vmc=HOST[:PORT]: a sender when the allow-list admits it; else null, the status and why.

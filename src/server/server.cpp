@@ -176,6 +176,7 @@ void run_server(const Generator& gen, const ServerOptions& options) {
                  options.host.c_str());
   ctx.pool = std::make_unique<ComputePool>(gen, ctx.opt, ctx.stats);
   ctx.offline = std::make_unique<asio::thread_pool>(size_t(ctx.opt.threads));
+  for (int i = 0; i < options.io_threads; ++i) ctx.ws_loops.push_back(std::make_unique<WsLoop>(ctx));
 
   asio::signal_set signals(ioc, SIGINT, SIGTERM);
   auto drain_timer = std::make_shared<asio::steady_timer>(ioc);
@@ -200,6 +201,7 @@ void run_server(const Generator& gen, const ServerOptions& options) {
   ioc.run();
   for (auto& t : io) t.join();
   ctx.pool->Stop();
+  ctx.ws_loops.clear();  // after compute: its threads kick the loops
   ctx.offline->join();
   std::fprintf(stderr, "serve: stopped (%lld sessions, %lld frames sent)\n", (long long)ctx.stats.sessions_total.load(),
                (long long)ctx.stats.frames_sent_total.load());
