@@ -18,6 +18,7 @@ target_link_libraries(transgesture_bench PRIVATE tg_infer tg_train CLI11::CLI11)
 
 # serve/: transgesture-serve-bench, N real-time WebSocket sessions against a running server
 # (scripts/bench-serve drives it).
-add_executable(transgesture_serve_bench ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_bench.cpp)
+add_executable(transgesture_serve_bench ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_bench.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/serve/load_client.cpp)
 set_target_properties(transgesture_serve_bench PROPERTIES OUTPUT_NAME transgesture-serve-bench)
-target_link_libraries(transgesture_serve_bench PRIVATE tg_audio Boost::headers CLI11::CLI11 Threads::Threads)
+target_link_libraries(transgesture_serve_bench PRIVATE tg_audio CLI11::CLI11)
