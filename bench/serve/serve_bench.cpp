@@ -8,6 +8,8 @@
 // thread, one level-triggered epoll over non-blocking sockets, one pacing queue for all
 // sessions (no timer per session), the masked audio frames made once (every session sends the
 // same audio), one recv of up to 256 KiB per readable socket parsing every complete frame.
+// A pass runs every 1 ms, so an arrival is timed up to ~1 ms late (counted in its delay).
+// bench/serve/awkward_server.py checks the WebSocket side against an awkward server.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
