@@ -93,6 +93,7 @@ class MfccExtractor {
 
  private:
   struct Core;
+  static Core& core(const MfccConfig& c);  // this thread's, shared by its extractors
   int64_t num_rows() const { return static_cast<int64_t>(frames_.size() / static_cast<size_t>(Dim())) - popped_rows_; }
   void append_samples(const float* s, size_t n);
   void compute_ready_frames();
@@ -101,7 +102,6 @@ class MfccExtractor {
 
   MfccConfig config_;
   Output output_;
-  std::unique_ptr<Core> core_;
   std::unique_ptr<Resampler> resampler_;
   int input_rate_ = 0;
   std::vector<float> resampled_;

@@ -135,8 +135,10 @@ void from_json(const nlohmann::json& j, MfccConfig& c) {
 
 // ------------------------------------------------------------------------ per-frame core
 
-// Everything one frame needs, allocated once: window, mel filters, DCT, FFT buffers.
+// Everything one frame needs, allocated once: window, mel filters, DCT, FFT buffers. It keeps
+// nothing from one frame to the next.
 struct MfccExtractor::Core {
+  MfccConfig config;
   int n_fft, n_bins, n_mels, n_mfcc;
   std::vector<double> window;            // n_fft, zero outside the centred win_length
   std::vector<int> fb_begin, fb_end;     // nonzero bin range of each mel filter
@@ -148,7 +150,7 @@ struct MfccExtractor::Core {
   std::vector<double> power, mel_db;
 
   explicit Core(const MfccConfig& c)
-      : n_fft(c.n_fft), n_bins(c.n_fft / 2 + 1), n_mels(c.n_mels), n_mfcc(c.n_mfcc),
+      : config(c), n_fft(c.n_fft), n_bins(c.n_fft / 2 + 1), n_mels(c.n_mels), n_mfcc(c.n_mfcc),
         window(static_cast<size_t>(c.n_fft), 0.0), fb_begin(c.n_mels), fb_end(c.n_mels),
         fb(static_cast<size_t>(c.n_mels) * (c.n_fft / 2 + 1), 0.0), dct(dct_matrix(c.n_mfcc, c.n_mels)),
         frame(static_cast<size_t>(c.n_fft)), spec(static_cast<size_t>(c.n_fft / 2 + 1)),
@@ -205,9 +207,20 @@ namespace {
 constexpr int64_t kPopBatchRows = 64;  // popped rows are erased in bulk once this many pile up
 }  // namespace
 
+// Every extractor a thread runs with the same settings shares one Core: a server's 800 streams
+// with their own (42 KB of mel filters, FFT plans and buffers each) missed the cache every frame.
+MfccExtractor::Core& MfccExtractor::core(const MfccConfig& c) {
+  thread_local std::vector<std::unique_ptr<Core>> cores;
+  for (auto& k : cores)
+    if (k->config == c) return *k;
+  if (cores.size() >= 8) cores.erase(cores.begin());
+  cores.push_back(std::make_unique<Core>(c));
+  return *cores.back();
+}
+
 MfccExtractor::MfccExtractor(const MfccConfig& config, Output output) : config_(config), output_(output) {
   config_.Validate();
-  core_ = std::make_unique<Core>(config_);
+  core(config_);  // built on this thread now, not at its first frame
   Reset();
   // Room for the popped rows PopFrames lets pile up (64) and a few live ones, so a stream
   // that pops as it goes never grows the store.
@@ -299,7 +312,7 @@ void MfccExtractor::compute_ready_frames() {
 }
 
 void MfccExtractor::compute_frame(int64_t c) {
-  Core& k = *core_;
+  Core& k = core(config_);
   const int64_t start = c - config_.n_fft / 2;
   if (start >= 0 && start + config_.n_fft <= total_) {
     const float* src = buf_.data() + (start - buf_start_);
