@@ -82,6 +82,9 @@ PackedModel pack_model(const ModelBundle& m, Precision p);
 
 // fp32 -> IEEE binary16 bits, round to nearest even (the fp16 weights).
 uint16_t f16_from_f32(float f);
+// The GRU cell after its two products: gi, gh [batch, 3h] (gate order r, z, n; gi is
+// overwritten), hs [batch, h] in and out. On the dispatched SIMD target (kernels.cpp).
+void gru_cell(int batch, int h, float* gi, const float* gh, float* hs);
 // Name of the SIMD target the kernels run on (e.g. "AVX2", "AVX3", "NEON", "EMU128").
 const char* dispatched_target();
 

@@ -18,9 +18,11 @@
 #define HWY_TARGET_INCLUDE "infer/kernels.cpp"
 #include <hwy/foreach_target.h>  // re-includes this file once per target
 #include <hwy/cache_control.h>
+#include <hwy/contrib/math/math-inl.h>
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <cmath>
 #include <type_traits>
 
 #include "infer/impl.hpp"
@@ -204,6 +206,34 @@ void apply_packed(const PackedLinear& L, int r0, int r1, int batch, const float*
 
 const char* target_name() { return hwy::TargetName(HWY_TARGET); }
 
+// The GRU cell after its products, row by row (PyTorch's gate order r, z, n): r = σ(i_r + h_r),
+// z = σ(i_z + h_z), n = tanh(i_n + r h_n), h' = (1 - z) n + z h. gi, gh: [batch, 3h] (gi is
+// scratch), hs: [batch, h], h in, h' out. σ(x) = 1 / (1 + e^-x), e^-x capped at e^88 (finite).
+void gru_gates(int batch, int h, float* gi, const float* gh, float* hs) {
+  const hn::ScalableTag<float> d;
+  const int n_lanes = int(hn::Lanes(d));
+  const auto one = hn::Set(d, 1.f), cap = hn::Set(d, 88.f);
+  const auto sigmoid = [&](auto x) { return hn::Div(one, hn::Add(one, hn::Exp(d, hn::Min(hn::Neg(x), cap)))); };
+  for (int b = 0; b < batch; ++b) {
+    const float* i3 = gi + size_t(b) * 3 * size_t(h);
+    const float* h3 = gh + size_t(b) * 3 * size_t(h);
+    float* hp = hs + size_t(b) * size_t(h);
+    int j = 0;
+    for (; j + n_lanes <= h; j += n_lanes) {
+      const auto r = sigmoid(hn::Add(hn::LoadU(d, i3 + j), hn::LoadU(d, h3 + j)));
+      const auto z = sigmoid(hn::Add(hn::LoadU(d, i3 + h + j), hn::LoadU(d, h3 + h + j)));
+      const auto n = hn::Tanh(d, hn::Add(hn::LoadU(d, i3 + 2 * h + j), hn::Mul(r, hn::LoadU(d, h3 + 2 * h + j))));
+      hn::StoreU(hn::Add(hn::Mul(hn::Sub(one, z), n), hn::Mul(z, hn::LoadU(d, hp + j))), d, hp + j);
+    }
+    for (; j < h; ++j) {  // a width that is not a multiple of the lanes
+      const float r = 1.f / (1.f + std::exp(std::min(-(i3[j] + h3[j]), 88.f)));
+      const float z = 1.f / (1.f + std::exp(std::min(-(i3[h + j] + h3[h + j]), 88.f)));
+      const float n = std::tanh(i3[2 * h + j] + r * h3[2 * h + j]);
+      hp[j] = (1.f - z) * n + z * hp[j];
+    }
+  }
+}
+
 }  // namespace transgesture::detail::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -233,6 +263,11 @@ const bool g_target_override = [] {
 
 HWY_EXPORT(apply_packed);
 HWY_EXPORT(target_name);
+HWY_EXPORT(gru_gates);
+
+void gru_cell(int batch, int h, float* gi, const float* gh, float* hs) {
+  HWY_DYNAMIC_DISPATCH(gru_gates)(batch, h, gi, gh, hs);
+}
 
 void PackedLinear::apply(int batch, const float* x, int ldx, float* y, int ldy, float* scratch) const {
   HWY_DYNAMIC_DISPATCH(apply_packed)(*this, 0, out, batch, x, ldx, y, ldy, scratch);

@@ -45,20 +45,6 @@ void layernorm(int batch, int h, const float* x, const float* g, const float* bt
   }
 }
 
-// GRU cell in place on hstate [B,H] from gi (overwritten with the gates), gh [B,3H].
-void gru_cell(int batch, int h, float* gi, const float* gh, float* hs) {
-  for (int b = 0; b < batch; ++b) {
-    float* i3 = gi + size_t(b) * 3 * h;
-    const float* h3 = gh + size_t(b) * 3 * h;
-    AVec hp(hs + size_t(b) * h, h), r(i3, h), z(i3 + h, h), nn(i3 + 2 * h, h);
-    CAVec ghr(h3, h), ghz(h3 + h, h), ghn(h3 + 2 * h, h);
-    r = (r + ghr).logistic();
-    z = (z + ghz).logistic();
-    nn = (nn + r * ghn).tanh();
-    hp = (1.f - z) * nn + z * hp;
-  }
-}
-
 // y = L x on this thread, or shared by rows with the RowSplit's worker.
 void product(RowSplit* rows, const PackedLinear& L, int B, const float* x, int ldx, float* y, int ldy, float* sc) {
   if (rows) rows->apply(L, B, x, ldx, y, ldy, sc);
