@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "server/context.hpp"
+#include "transgesture/error.hpp"
 
 namespace transgesture::server {
 
@@ -82,7 +83,7 @@ bool WsConn::protocol_error(uint16_t code, const std::string& reason) {
 WsLoop::WsLoop(Context& ctx) : ctx_(ctx), rbuf_(kReadChunk) {
   ep_ = epoll_create1(EPOLL_CLOEXEC);
   efd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (ep_ < 0 || efd_ < 0) throw std::runtime_error(std::string("serve: epoll: ") + std::strerror(errno));
+  if (ep_ < 0 || efd_ < 0) fail("serve", std::string("cannot create the WebSocket loop's epoll: ") + std::strerror(errno));
   epoll_event ev{};
   ev.events = EPOLLIN;
   ev.data.ptr = nullptr;  // the eventfd
