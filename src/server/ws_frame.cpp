@@ -44,67 +44,70 @@ WsEvent WsParser::error(uint16_t code, std::string_view why) {
   return e;
 }
 
+// A loop, not recursion, over the fragments: a client may send any number of empty ones.
 WsEvent WsParser::Next() {
-  if (over_) return {};
-  const size_t avail = len_ - pos_;
-  if (avail < 2) return {};
-  auto* p = reinterpret_cast<unsigned char*>(in_.data() + pos_);
-  const bool fin = p[0] & 0x80, masked = p[1] & 0x80;
-  const int op = p[0] & 0x0F;
-  uint64_t len = p[1] & 0x7F;
-  size_t head = 2;
-  if (p[0] & 0x70) return error(1002, "reserved bits set");
-  if (!masked) return error(1002, "client frames must be masked");
-  const bool control = op & 0x8;
-  if (control && (op > 10 || !fin || len > 125)) return error(1002, "bad control frame");
-  if (!control && op > 2) return error(1002, "unknown opcode");
-  if (op == 0 && !in_msg_) return error(1002, "continuation frame outside a message");
-  if ((op == 1 || op == 2) && in_msg_) return error(1002, "new message inside a fragmented one");
-  if (len >= 126) {
-    head = len == 126 ? 4 : 10;
-    if (avail < head) return {};
-    len = big_endian(p + 2, int(head - 2));
-    if (len >> 63) return error(1002, "frame length out of range");
-  }
-  if (!control && (in_msg_ ? msg_.size() : 0) + len > max_) return error(1009, "message too big");
-  if (avail < head + 4 + len) return {};
-  char* data = reinterpret_cast<char*>(p + head + 4);
-  unmask(data, size_t(len), p + head);
-  pos_ += head + 4 + size_t(len);
-  const std::string_view body(data, size_t(len));
-  WsEvent e;
-  if (op == 9 || op == 10) {
-    e.kind = op == 9 ? WsEvent::kPing : WsEvent::kPong;
-    e.payload = body;
-    return e;
-  }
-  if (op == 8) {
-    if (len == 1) return error(1002, "close frame of one byte");
-    e.kind = WsEvent::kClose;
-    e.code = 1005;
-    if (len >= 2) {
-      const uint64_t c = big_endian(p + head + 4, 2);
-      if (!valid_close_code(c)) return error(1002, "invalid close code");
-      e.code = uint16_t(c);
-      e.reason = body.substr(2);
+  for (;;) {
+    if (over_) return {};
+    const size_t avail = len_ - pos_;
+    if (avail < 2) return {};
+    auto* p = reinterpret_cast<unsigned char*>(in_.data() + pos_);
+    const bool fin = p[0] & 0x80, masked = p[1] & 0x80;
+    const int op = p[0] & 0x0F;
+    uint64_t len = p[1] & 0x7F;
+    size_t head = 2;
+    if (p[0] & 0x70) return error(1002, "reserved bits set");
+    if (!masked) return error(1002, "client frames must be masked");
+    const bool control = op & 0x8;
+    if (control && (op > 10 || !fin || len > 125)) return error(1002, "bad control frame");
+    if (!control && op > 2) return error(1002, "unknown opcode");
+    if (op == 0 && !in_msg_) return error(1002, "continuation frame outside a message");
+    if ((op == 1 || op == 2) && in_msg_) return error(1002, "new message inside a fragmented one");
+    if (len >= 126) {
+      head = len == 126 ? 4 : 10;
+      if (avail < head) return {};
+      len = big_endian(p + 2, int(head - 2));
+      if (len >> 63) return error(1002, "frame length out of range");
     }
-    over_ = true;
-    return e;
-  }
-  if (op != 0 && fin) {  // the usual case: one frame, read in place
+    if (!control && (in_msg_ ? msg_.size() : 0) + len > max_) return error(1009, "message too big");
+    if (avail < head + 4 + len) return {};
+    char* data = reinterpret_cast<char*>(p + head + 4);
+    unmask(data, size_t(len), p + head);
+    pos_ += head + 4 + size_t(len);
+    const std::string_view body(data, size_t(len));
+    WsEvent e;
+    if (op == 9 || op == 10) {
+      e.kind = op == 9 ? WsEvent::kPing : WsEvent::kPong;
+      e.payload = body;
+      return e;
+    }
+    if (op == 8) {
+      if (len == 1) return error(1002, "close frame of one byte");
+      e.kind = WsEvent::kClose;
+      e.code = 1005;
+      if (len >= 2) {
+        const uint64_t c = big_endian(p + head + 4, 2);
+        if (!valid_close_code(c)) return error(1002, "invalid close code");
+        e.code = uint16_t(c);
+        e.reason = body.substr(2);
+      }
+      over_ = true;
+      return e;
+    }
+    if (op != 0 && fin) {  // the usual case: one frame, read in place
+      e.kind = WsEvent::kMessage;
+      e.text = op == 1;
+      e.payload = body;
+      return e;
+    }
+    if (op != 0) msg_.clear(), in_msg_ = true, msg_text_ = op == 1;
+    msg_.append(body);
+    if (!fin) continue;
+    in_msg_ = false;
     e.kind = WsEvent::kMessage;
-    e.text = op == 1;
-    e.payload = body;
+    e.text = msg_text_;
+    e.payload = msg_;
     return e;
   }
-  if (op != 0) msg_.clear(), in_msg_ = true, msg_text_ = op == 1;
-  msg_.append(body);
-  if (!fin) return Next();
-  in_msg_ = false;
-  e.kind = WsEvent::kMessage;
-  e.text = msg_text_;
-  e.payload = msg_;
-  return e;
 }
 
 void ws_append_frame(std::string& out, WsOp op, std::string_view payload) {

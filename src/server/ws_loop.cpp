@@ -175,10 +175,15 @@ void WsLoop::run() {
       if (c.state_ == WsConn::State::kClosed) continue;
       if ((p.what & kRead) && c.paused_) {
         c.paused_ = false;
+        c.last_rx_ = now_;  // the time it waited for us is not the client's idleness
         process(c);  // what was already received first
         if (!c.paused_ && c.state_ != WsConn::State::kClosed) c.reading_ = true, update_events(c);
       }
-      if ((p.what & kWrite) && c.state_ != WsConn::State::kClosed) flush(c);
+      if ((p.what & kWrite) && c.state_ != WsConn::State::kClosed) {
+        flush(c);
+        // A close from compute may find frames read before a pause: the peer's close among them.
+        if (c.state_ == WsConn::State::kClosing && c.parser_.Buffered()) process(c);
+      }
     }
     todo.clear();
     if (now_ - last_sweep_ > std::chrono::milliseconds(500)) sweep();
@@ -204,9 +209,10 @@ void WsLoop::on_readable(WsConn& c) {
   process(c);
 }
 
-// Handles the complete frames received, until the session pauses or closes.
+// Handles the complete frames received, until the session pauses or closes (a pause holds
+// only while open: once closing, the frames read are for the close handshake).
 void WsLoop::process(WsConn& c) {
-  while (!c.paused_ && c.state_ != WsConn::State::kClosed) {
+  while ((!c.paused_ || c.state_ == WsConn::State::kClosing) && c.state_ != WsConn::State::kClosed) {
     const WsEvent e = c.parser_.Next();
     switch (e.kind) {
       case WsEvent::kNone:
@@ -215,7 +221,7 @@ void WsLoop::process(WsConn& c) {
         if (c.state_ == WsConn::State::kOpen && !c.on_message(e.text, e.payload)) flush(c);
         break;
       case WsEvent::kPing:
-        if (c.state_ == WsConn::State::kOpen) ws_append_frame(c.wbuf_, WsOp::kPong, e.payload), flush(c);
+        if (c.state_ == WsConn::State::kOpen) pong(c, e.payload);
         break;
       case WsEvent::kPong:
         break;
@@ -227,13 +233,26 @@ void WsLoop::process(WsConn& c) {
         return;
       case WsEvent::kError:
         ++ctx_.stats.protocol_errors_total;
+        c.peer_closed_ = true;  // the parser reads no more, the peer's close neither: end once ours went
         gone(c);
         if (c.state_ == WsConn::State::kOpen) start_close(c, e.code, e.reason);
         else finish(c);
         return;
     }
   }
-  if (c.paused_ && c.reading_) c.reading_ = false, update_events(c);
+  if (c.paused_ && c.reading_ && c.state_ == WsConn::State::kOpen) c.reading_ = false, update_events(c);
+}
+
+// Answers a ping. While earlier bytes wait for the socket, only the latest ping gets its pong
+// (RFC 6455 5.5.3): a client that pings but never reads cannot grow wbuf_ without bound.
+void WsLoop::pong(WsConn& c, std::string_view payload) {
+  if (c.wpos_ < c.wbuf_.size()) {
+    c.pong_.assign(payload);
+    c.pong_due_ = true;
+    return;
+  }
+  ws_append_frame(c.wbuf_, WsOp::kPong, payload);
+  flush(c);
 }
 
 // Sends what waits; when all of it went, takes every queued message of the session at once.
@@ -259,6 +278,11 @@ void WsLoop::flush(WsConn& c) {
       c.wbuf_.clear();
       c.wpos_ = 0;
       c.wframes_ = 0;
+    }
+    if (c.pong_due_ && c.state_ == WsConn::State::kOpen) {
+      c.pong_due_ = false;
+      ws_append_frame(c.wbuf_, WsOp::kPong, c.pong_);
+      continue;
     }
     if (c.want_out_) c.want_out_ = false, update_events(c);
     if (c.state_ == WsConn::State::kClosing) {
@@ -291,6 +315,7 @@ void WsLoop::start_close(WsConn& c, uint16_t code, std::string_view reason) {
   c.state_ = WsConn::State::kClosing;
   c.deadline_ = now_ + kCloseTimeout;
   gone(c);
+  if (!c.reading_) c.reading_ = true, update_events(c);  // paused or not, the peer's close must be read
   ws_append_close(c.wbuf_, code, reason.substr(0, 120));
   flush(c);
 }
@@ -334,7 +359,7 @@ void WsLoop::sweep() {
   std::vector<WsConn*> late;
   for (auto& [p, c] : conns_) {
     if (c->deadline_ != Clock::time_point{} && now_ > c->deadline_) late.push_back(p);
-    else if (c->state_ == WsConn::State::kOpen && now_ - c->last_rx_ > kIdleTimeout) late.push_back(p);
+    else if (c->state_ == WsConn::State::kOpen && !c->paused_ && now_ - c->last_rx_ > kIdleTimeout) late.push_back(p);
     else if (c->state_ == WsConn::State::kOpen && c->wpos_ < c->wbuf_.size() && c->deadline_ == Clock::time_point{}) {
       std::lock_guard<std::mutex> lock(c->mu);
       if (c->dead) c->deadline_ = now_ + kCloseTimeout;  // compute closed it (too slow) but it reads nothing

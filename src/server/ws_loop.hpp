@@ -43,6 +43,8 @@ class WsConn : public SessionCore, public std::enable_shared_from_this<WsConn> {
   std::string wbuf_;   // framed bytes not yet taken by the kernel, from wpos_
   size_t wpos_ = 0;
   int64_t wframes_ = 0;  // frames in wbuf_
+  std::string pong_;     // the latest ping's payload, while wbuf_ waits for the socket
+  bool pong_due_ = false;
   State state_ = State::kOpen;
   bool peer_closed_ = false, reading_ = true, want_out_ = false, paused_ = false;
   std::chrono::steady_clock::time_point last_rx_, deadline_{};  // deadline_: cut off when set and past
@@ -67,6 +69,7 @@ class WsLoop {
   void on_readable(WsConn& c);
   void process(WsConn& c);
   void flush(WsConn& c);
+  void pong(WsConn& c, std::string_view payload);
   void start_close(WsConn& c, uint16_t code, std::string_view reason);
   void finish(WsConn& c);
   void gone(WsConn& c);

@@ -68,6 +68,19 @@ TEST(WsFrame, FragmentsJoinAroundAPing) {
   EXPECT_EQ(e[1].payload, R"({"type":"end"})");
 }
 
+TEST(WsFrame, AMillionEmptyFragmentsAreOneMessage) {  // no recursion per fragment (its stack)
+  std::string wire = client_frame(2, "ab", false);
+  const std::string empty = client_frame(0, "", false);
+  for (int i = 0; i < 1000000; ++i) wire += empty;
+  wire += client_frame(0, "cd", true);
+  WsParser p(1 << 20);
+  p.Feed(wire.data(), wire.size());
+  const auto ev = events(p);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, WsEvent::kMessage);
+  EXPECT_EQ(ev[0].payload, "abcd");
+}
+
 TEST(WsFrame, CloseCarriesCodeAndReasonAndEndsParsing) {
   WsParser p(1 << 20);
   const std::string wire = client_frame(8, std::string("\x03\xe8", 2) + "bye") + client_frame(2, "xx");
