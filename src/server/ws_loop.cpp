@@ -263,6 +263,7 @@ void WsLoop::flush(WsConn& c) {
       const ssize_t n = ::send(c.fd_, c.wbuf_.data() + c.wpos_, c.wbuf_.size() - c.wpos_, MSG_NOSIGNAL);
       if (n > 0) {
         c.wpos_ += size_t(n);
+        c.last_rx_ = now_;  // a client reading its frames is not idle either
         continue;
       }
       if (n < 0 && errno == EINTR) continue;

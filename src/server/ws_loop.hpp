@@ -47,7 +47,8 @@ class WsConn : public SessionCore, public std::enable_shared_from_this<WsConn> {
   bool pong_due_ = false;
   State state_ = State::kOpen;
   bool peer_closed_ = false, reading_ = true, want_out_ = false, paused_ = false;
-  std::chrono::steady_clock::time_point last_rx_, deadline_{};  // deadline_: cut off when set and past
+  // last_rx_: the last byte in or out (idle timeout); deadline_: cut off when set and past
+  std::chrono::steady_clock::time_point last_rx_, deadline_{};
 };
 
 class WsLoop {
